@@ -1,0 +1,263 @@
+//! One servo tick (SPEC §5): tracked projection, field, fixture, semi-implicit proxy
+//! update, coupling force, saturation and the non-finite guard. Allocation-free.
+
+use crate::error::CoreResult;
+use crate::field::{FieldSample, GuidanceField};
+use crate::fixture::{Coupling, Fixture};
+use crate::limits::{Fault, ForceLimit, all_finite};
+use crate::path::{Point, Vector};
+use crate::tracking::{Tracker, TrackingConfig};
+
+/// Where the guidance field is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FieldAt {
+    /// At the master (device) position, as in the paper.
+    #[default]
+    Master,
+    /// At the proxy position.
+    Proxy,
+}
+
+/// The device's state read at the start of a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MasterSample {
+    /// Tool-tip position, m.
+    pub position: Point,
+    /// Tool-tip velocity, m/s.
+    pub velocity: Vector,
+}
+
+/// What one tick produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickOutput {
+    /// Force to command to the device, N (finite and saturated; zero on a fault).
+    pub force: Vector,
+    /// True when the force was scaled down to the limit.
+    pub saturated: bool,
+    /// Proxy position after the tick, m (the master's, for fixtures without a proxy).
+    pub proxy_position: Point,
+    /// Proxy velocity over the tick, m/s.
+    pub proxy_velocity: Vector,
+    /// The field this tick used.
+    pub field: FieldSample,
+    /// The latched fault, if any.
+    pub fault: Option<Fault>,
+}
+
+/// The complete per-tick controller: field + fixture + proxy + limits.
+///
+/// ```
+/// use vguide_core::prelude::*;
+/// let line = LineSegment::new(Point::origin(), Point::new(1.0, 0.0, 0.0)).unwrap();
+/// let field = GuidanceField::new(line.into(), SpeedProfile::constant(0.1).unwrap(), 0.0, 0.01).unwrap();
+/// let fixture = Fixture::Active(SpeedLoopParams { speed_guidance: true, k_pf: 5.0, f_push: 0.0 });
+/// let mut c = Controller::new(field, fixture, Coupling::TABLE_I, ForceLimit::new(3.0).unwrap(),
+///     TrackingConfig::default(), FieldAt::Master).unwrap();
+/// let out = c.tick(&MasterSample { position: Point::new(0.5, 0.0, 0.0), velocity: Vector::zeros() }, 1e-3);
+/// // The active fixture pulls a resting master forward along the path.
+/// assert!(out.force.x > 0.0 && out.fault.is_none());
+/// ```
+#[derive(Debug, Clone)]
+pub struct Controller {
+    field: GuidanceField,
+    fixture: Fixture,
+    coupling: Coupling,
+    limit: ForceLimit,
+    field_at: FieldAt,
+    tracker: Tracker,
+    proxy: Option<(Point, Vector)>,
+    fault: Option<Fault>,
+}
+
+impl Controller {
+    /// Builds a controller, validating the fixture, coupling and tracking parameters.
+    pub fn new(
+        field: GuidanceField,
+        fixture: Fixture,
+        coupling: Coupling,
+        limit: ForceLimit,
+        tracking: TrackingConfig,
+        field_at: FieldAt,
+    ) -> CoreResult<Self> {
+        fixture.validate()?;
+        coupling.validate()?;
+        Ok(Self {
+            field,
+            fixture,
+            coupling,
+            limit,
+            field_at,
+            tracker: Tracker::new(tracking)?,
+            proxy: None,
+            fault: None,
+        })
+    }
+
+    /// The guidance field.
+    pub fn field(&self) -> &GuidanceField {
+        &self.field
+    }
+    /// The fixture.
+    pub fn fixture(&self) -> &Fixture {
+        &self.fixture
+    }
+    /// The coupling.
+    pub fn coupling(&self) -> &Coupling {
+        &self.coupling
+    }
+    /// The force limit.
+    pub fn limit(&self) -> &ForceLimit {
+        &self.limit
+    }
+    /// The tracker (for its `s*` and re-acquisition count).
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    /// Replaces the fixture after validating it (the proxy state is kept).
+    pub fn set_fixture(&mut self, fixture: Fixture) -> CoreResult<()> {
+        fixture.validate()?;
+        self.fixture = fixture;
+        Ok(())
+    }
+
+    /// Replaces the coupling after validating it.
+    pub fn set_coupling(&mut self, coupling: Coupling) -> CoreResult<()> {
+        coupling.validate()?;
+        self.coupling = coupling;
+        Ok(())
+    }
+
+    /// Clears a latched fault. The proxy restarts at the master and the path is
+    /// re-acquired on the next tick.
+    pub fn reset(&mut self) {
+        self.fault = None;
+        self.proxy = None;
+        self.tracker.reset();
+    }
+
+    fn latch(&mut self, fault: Fault, master: &MasterSample) -> TickOutput {
+        self.fault.get_or_insert(fault);
+        let position = if all_finite(&master.position.coords) {
+            master.position
+        } else {
+            Point::origin()
+        };
+        TickOutput {
+            force: Vector::zeros(),
+            saturated: false,
+            proxy_position: self.proxy.map_or(position, |p| p.0),
+            proxy_velocity: Vector::zeros(),
+            field: self.idle_sample(&position),
+            fault: self.fault,
+        }
+    }
+
+    fn idle_sample(&self, x: &Point) -> FieldSample {
+        let s = self.tracker.s().unwrap_or(0.0);
+        let nearest = crate::path::Curve::point(self.field.path(), s);
+        let tangent = crate::path::Curve::tangent(self.field.path(), s);
+        FieldSample {
+            s,
+            nearest,
+            tangent,
+            correction: nearest - x,
+            direction: tangent,
+            desired_speed: 0.0,
+            end_factor: self.field.end_factor(s),
+        }
+    }
+
+    /// Runs one servo tick of period `dt_s` seconds for the master state read at its start.
+    pub fn tick(&mut self, master: &MasterSample, dt_s: f64) -> TickOutput {
+        if self.fault.is_some() {
+            return self.latch(self.fault.unwrap_or(Fault::InvalidPeriod), master);
+        }
+        if !all_finite(&master.position.coords) {
+            return self.latch(
+                Fault::NonFiniteInput {
+                    quantity: "master position",
+                },
+                master,
+            );
+        }
+        if !all_finite(&master.velocity) {
+            return self.latch(
+                Fault::NonFiniteInput {
+                    quantity: "master velocity",
+                },
+                master,
+            );
+        }
+        if !dt_s.is_finite() {
+            return self.latch(Fault::NonFiniteInput { quantity: "period" }, master);
+        }
+        if dt_s <= 0.0 {
+            return self.latch(Fault::InvalidPeriod, master);
+        }
+        let (x_p, v_p) = *self.proxy.get_or_insert((master.position, Vector::zeros()));
+        let x_field = match self.field_at {
+            FieldAt::Master => master.position,
+            FieldAt::Proxy if self.fixture.uses_proxy() => x_p,
+            FieldAt::Proxy => master.position,
+        };
+        let projection = self.tracker.update(self.field.path(), &x_field);
+        let field = self.field.evaluate(&x_field, &projection);
+
+        let (raw_force, proxy_position, proxy_velocity) =
+            if let Some(force) = self.fixture.direct_force(&field, &master.velocity) {
+                (force, master.position, master.velocity)
+            } else {
+                let k_r = self.coupling.stiffness;
+                let stretch = master.position - x_p;
+                let law = self
+                    .fixture
+                    .proxy_law(&self.coupling, &field, &(stretch * k_r), v_p.norm())
+                    .unwrap_or(crate::fixture::ProxyLaw {
+                        parallel_gain: 0.0,
+                        perpendicular_gain: 0.0,
+                        parallel_bias: 0.0,
+                    });
+                // Semi-implicit: x_p⁺ = x_p + T·ẋ_p(k_r (x_m − x_p⁺)), solved exactly per axis
+                // of the frame (δ_d, complement) frozen for the tick.
+                let d = field.direction.as_ref();
+                let e_par = stretch.dot(d);
+                let e_perp = stretch - d * e_par;
+                let a_par = dt_s * k_r * law.parallel_gain;
+                let a_perp = dt_s * k_r * law.perpendicular_gain;
+                let step_par = (a_par * e_par + dt_s * law.parallel_bias) / (1.0 + a_par);
+                let step = d * step_par + e_perp * (a_perp / (1.0 + a_perp));
+                let x_next = x_p + step;
+                let v_next = step / dt_s;
+                let force = (x_next - master.position) * k_r
+                    + (v_next - master.velocity) * self.coupling.coupling_damping;
+                (force, x_next, v_next)
+            };
+
+        if !all_finite(&raw_force) {
+            return self.latch(Fault::NonFiniteOutput { quantity: "force" }, master);
+        }
+        if !all_finite(&proxy_position.coords) || !all_finite(&proxy_velocity) {
+            return self.latch(
+                Fault::NonFiniteOutput {
+                    quantity: "proxy state",
+                },
+                master,
+            );
+        }
+        self.proxy = Some((proxy_position, proxy_velocity));
+        let (force, saturated) = self.limit.saturate(&raw_force);
+        TickOutput {
+            force,
+            saturated,
+            proxy_position,
+            proxy_velocity,
+            field,
+            fault: None,
+        }
+    }
+}

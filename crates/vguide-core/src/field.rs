@@ -1,0 +1,134 @@
+//! The guidance field of SPEC §2: preferred direction `δ_d` and desired speed `v_d` at a
+//! tool point.
+
+use nalgebra::Unit;
+
+use crate::error::{CoreResult, non_negative};
+use crate::path::{Curve, Path, Point, Projection, Vector};
+use crate::speed::SpeedProfile;
+
+/// Below this `|δ_r|` the preferred direction falls back to the tangent.
+const MIN_DIRECTION_NORM: f64 = 1e-9;
+
+/// A path with its speed profile and the correction gain.
+///
+/// ```
+/// use vguide_core::field::GuidanceField;
+/// use vguide_core::path::{LineSegment, Point, Projection, Curve};
+/// use vguide_core::speed::SpeedProfile;
+/// let line = LineSegment::new(Point::origin(), Point::new(1.0, 0.0, 0.0)).unwrap();
+/// let field = GuidanceField::new(line.into(), SpeedProfile::constant(0.1).unwrap(), 10.0, 0.0).unwrap();
+/// let x = Point::new(0.5, 0.1, 0.0);
+/// let sample = field.evaluate(&x, &field.path().nearest(&x));
+/// // δ_r = δ_t + k_c δ_c = (1, -1, 0): the preferred direction points back to the path.
+/// assert!((sample.direction.y + std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+/// assert_eq!(sample.desired_speed, 0.1);
+/// ```
+#[derive(Debug, Clone)]
+pub struct GuidanceField {
+    path: Path,
+    speed: SpeedProfile,
+    correction_gain_per_m: f64,
+    end_ramp_m: f64,
+}
+
+/// The field evaluated at one tool point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldSample {
+    /// Tracked arclength `s*`, m.
+    pub s: f64,
+    /// The path point `P(s*)`, m.
+    pub nearest: Point,
+    /// Unit tangent `δ_t` at `s*`.
+    pub tangent: Unit<Vector>,
+    /// Correction `δ_c = P(s*) − x`, m.
+    pub correction: Vector,
+    /// Preferred direction `δ_d = δ_r / |δ_r|`.
+    pub direction: Unit<Vector>,
+    /// Desired speed `v_d = v(s*)` times the end factor, m/s.
+    pub desired_speed: f64,
+    /// 1 inside the path, falling linearly to 0 over the end ramp of an open path; fixtures
+    /// scale any push by it, so that nothing pushes past the end.
+    pub end_factor: f64,
+}
+
+impl FieldSample {
+    /// The desired velocity `u_d = v_d δ_d`, m/s.
+    pub fn desired_velocity(&self) -> Vector {
+        self.direction.as_ref() * self.desired_speed
+    }
+}
+
+impl GuidanceField {
+    /// A field over `path` with `speed`, correction gain `k_c` (1/m, `>= 0`) and, for open
+    /// paths, an end ramp over which the desired speed falls to zero (m, `>= 0`).
+    pub fn new(
+        path: Path,
+        speed: SpeedProfile,
+        correction_gain_per_m: f64,
+        end_ramp_m: f64,
+    ) -> CoreResult<Self> {
+        non_negative("k_c", correction_gain_per_m)?;
+        non_negative("end_ramp", end_ramp_m)?;
+        Ok(Self {
+            path,
+            speed,
+            correction_gain_per_m,
+            end_ramp_m,
+        })
+    }
+
+    /// The path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The speed profile.
+    pub fn speed_profile(&self) -> &SpeedProfile {
+        &self.speed
+    }
+
+    /// The correction gain `k_c`, 1/m.
+    pub fn correction_gain(&self) -> f64 {
+        self.correction_gain_per_m
+    }
+
+    /// The factor that scales desired speed and pushes near the end of an open path.
+    pub fn end_factor(&self, s: f64) -> f64 {
+        if self.path.is_closed() {
+            return 1.0;
+        }
+        let remaining = self.path.length() - s;
+        if self.end_ramp_m > 0.0 {
+            (remaining / self.end_ramp_m).clamp(0.0, 1.0)
+        } else if remaining > 0.0 {
+            1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// Evaluates the field at tool point `x`, given its (tracked) projection.
+    pub fn evaluate(&self, x: &Point, projection: &Projection) -> FieldSample {
+        let s = projection.s;
+        let tangent = self.path.tangent(s);
+        let correction = projection.point - x;
+        let raw = tangent.as_ref() + correction * self.correction_gain_per_m;
+        let norm = raw.norm();
+        let direction = if norm < MIN_DIRECTION_NORM {
+            tangent
+        } else {
+            Unit::new_unchecked(raw / norm)
+        };
+        let end_factor = self.end_factor(s);
+        FieldSample {
+            s,
+            nearest: projection.point,
+            tangent,
+            correction,
+            direction,
+            desired_speed: self.speed.at(s) * end_factor,
+            end_factor,
+        }
+    }
+}

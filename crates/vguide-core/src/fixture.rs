@@ -1,0 +1,243 @@
+//! Virtual fixtures (SPEC §3–§4): each maps the field, the coupling force on the proxy and
+//! the last proxy speed to a proxy admittance law, or (baselines) to a device force.
+
+use crate::error::{CoreError, CoreResult, non_negative, positive};
+use crate::field::FieldSample;
+use crate::path::Vector;
+
+/// The virtual coupling between proxy and master, and the proxy's admittance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coupling {
+    /// `k_r`, stiffness of the proxy–master spring, N/m.
+    pub stiffness: f64,
+    /// `b`, damping between the proxy and its environment, N·s/m.
+    pub damping: f64,
+    /// `k_s`, admittance gain of the proxy, m/(N·s).
+    pub admittance: f64,
+    /// `b_c`, optional damper in parallel with the spring, N·s/m (0 is the paper's system).
+    pub coupling_damping: f64,
+}
+
+impl Coupling {
+    /// The paper's Table I, with `k_r` converted from N/mm as SPEC §6 reads it.
+    pub const TABLE_I: Coupling = Coupling {
+        stiffness: 200.0,
+        damping: 0.35,
+        admittance: 1.0,
+        coupling_damping: 0.0,
+    };
+
+    /// Checks every gain's range.
+    pub fn validate(&self) -> CoreResult<()> {
+        positive("stiffness", self.stiffness)?;
+        non_negative("damping", self.damping)?;
+        positive("admittance", self.admittance)?;
+        non_negative("coupling_damping", self.coupling_damping)?;
+        Ok(())
+    }
+
+    /// Plain proxy admittance `k_s / (1 + k_s b)`, m/(N·s).
+    pub fn free_admittance(&self) -> f64 {
+        self.admittance / (1.0 + self.admittance * self.damping)
+    }
+
+    /// Colgate's condition for a spring rendered at period `dt_s` on a device with viscous
+    /// damping `device_damping` (N·s/m): `Some(k_r·T/2)` when that exceeds the device's
+    /// damping, so the sampled spring may add energy.
+    pub fn colgate_excess(&self, device_damping: f64, dt_s: f64) -> Option<f64> {
+        let needed = self.stiffness * dt_s / 2.0;
+        (needed > device_damping).then_some(needed)
+    }
+}
+
+/// Parameters of the impedance and active fixtures (paper eqs. 13–15).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedLoopParams {
+    /// Track the desired speed (`true`) or push with a constant force (`false`).
+    pub speed_guidance: bool,
+    /// `k_pf`, proportional gain of the speed loop, N·s/m.
+    pub k_pf: f64,
+    /// `f_push`, constant push without speed guidance, N.
+    pub f_push: f64,
+}
+
+impl SpeedLoopParams {
+    /// Checks `k_pf >= 0` and `f_push` finite and `>= 0`.
+    pub fn validate(&self) -> CoreResult<()> {
+        non_negative("k_pf", self.k_pf)?;
+        non_negative("f_push", self.f_push)?;
+        Ok(())
+    }
+}
+
+/// Parameters of the passive fixture (paper eqs. 16–22).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PassiveParams {
+    /// Shape the gain by the speed error (`true`) or use `k_v` alone (`false`).
+    pub speed_guidance: bool,
+    /// `k_v`, base gain, dimensionless.
+    pub k_v: f64,
+    /// `k_sv`, exponent gain, s/m.
+    pub k_sv: f64,
+    /// `k_τ`, attenuation of non-preferred directions, in (0, 1].
+    pub k_tau: f64,
+    /// Lower clamp of `k_δ`.
+    pub k_delta_min: f64,
+    /// Upper clamp of `k_δ`.
+    pub k_delta_max: f64,
+}
+
+impl PassiveParams {
+    /// Checks every range, including `0 < k_delta_min <= k_delta_max`.
+    pub fn validate(&self) -> CoreResult<()> {
+        positive("k_v", self.k_v)?;
+        non_negative("k_sv", self.k_sv)?;
+        if !(self.k_tau.is_finite() && self.k_tau > 0.0 && self.k_tau <= 1.0) {
+            return Err(CoreError::OutOfRange {
+                name: "k_tau",
+                value: self.k_tau,
+                range: "in (0, 1]",
+            });
+        }
+        positive("k_delta_min", self.k_delta_min)?;
+        positive("k_delta_max", self.k_delta_max)?;
+        if self.k_delta_max < self.k_delta_min {
+            return Err(CoreError::OutOfRange {
+                name: "k_delta_max",
+                value: self.k_delta_max,
+                range: ">= k_delta_min",
+            });
+        }
+        Ok(())
+    }
+
+    /// The speed gain `k_δ` for desired speed `v_d` and proxy speed `v̂_p`, clamped.
+    pub fn speed_gain(&self, desired_speed: f64, proxy_speed: f64) -> f64 {
+        if self.speed_guidance {
+            (self.k_v * (self.k_sv * (desired_speed - proxy_speed)).exp())
+                .clamp(self.k_delta_min, self.k_delta_max)
+        } else {
+            self.k_v
+        }
+    }
+}
+
+/// A virtual fixture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fixture {
+    /// Zero force: the freehand baseline.
+    None,
+    /// The plain proxy of SPEC §3, no guidance.
+    Free,
+    /// No proxy: the device is commanded `k_pf (u_d − ẋ_m)` or `f_push δ_d` (eq. 13).
+    Impedance(SpeedLoopParams),
+    /// A force on the proxy drives it toward the desired velocity (eqs. 14–15).
+    Active(SpeedLoopParams),
+    /// The admittance is shaped; nothing moves without a hand force (eqs. 16–22).
+    Passive(PassiveParams),
+}
+
+/// The proxy's velocity law for one tick, in the frame of `δ_d`:
+/// `ẋ_p = g∥ f∥ δ_d + g⊥ f⊥ + c∥ δ_d`, with `f` the coupling force on the proxy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProxyLaw {
+    /// Admittance along `δ_d`, m/(N·s).
+    pub parallel_gain: f64,
+    /// Admittance across `δ_d`, m/(N·s).
+    pub perpendicular_gain: f64,
+    /// Velocity bias along `δ_d`, m/s.
+    pub parallel_bias: f64,
+}
+
+impl ProxyLaw {
+    /// The proxy velocity this law gives for coupling force `f`.
+    pub fn velocity(&self, f: &Vector, direction: &Vector) -> Vector {
+        let f_par = f.dot(direction);
+        let f_perp = f - direction * f_par;
+        direction * (self.parallel_gain * f_par + self.parallel_bias)
+            + f_perp * self.perpendicular_gain
+    }
+}
+
+/// `g / (1 + g b)`: an admittance `g` in series with the environment damping `b`.
+fn damped(gain: f64, damping: f64) -> f64 {
+    gain / (1.0 + gain * damping)
+}
+
+impl Fixture {
+    /// Checks the fixture's parameters.
+    pub fn validate(&self) -> CoreResult<()> {
+        match self {
+            Fixture::None | Fixture::Free => Ok(()),
+            Fixture::Impedance(p) | Fixture::Active(p) => p.validate(),
+            Fixture::Passive(p) => p.validate(),
+        }
+    }
+
+    /// True for the fixtures that move a proxy (`free`, `active`, `passive`).
+    pub fn uses_proxy(&self) -> bool {
+        matches!(
+            self,
+            Fixture::Free | Fixture::Active(_) | Fixture::Passive(_)
+        )
+    }
+
+    /// The proxy law for this tick, from the state at its start: the coupling force on the
+    /// proxy `f` and the last proxy speed. `None` for the fixtures without a proxy.
+    pub fn proxy_law(
+        &self,
+        coupling: &Coupling,
+        sample: &FieldSample,
+        coupling_force: &Vector,
+        last_proxy_speed: f64,
+    ) -> Option<ProxyLaw> {
+        let (k_s, b) = (coupling.admittance, coupling.damping);
+        let free = coupling.free_admittance();
+        match self {
+            Fixture::None | Fixture::Impedance(_) => None,
+            Fixture::Free => Some(ProxyLaw {
+                parallel_gain: free,
+                perpendicular_gain: free,
+                parallel_bias: 0.0,
+            }),
+            Fixture::Active(p) if p.speed_guidance => {
+                let den = 1.0 + k_s * (b + p.k_pf);
+                Some(ProxyLaw {
+                    parallel_gain: k_s / den,
+                    perpendicular_gain: free,
+                    parallel_bias: k_s * p.k_pf * sample.desired_speed / den,
+                })
+            }
+            Fixture::Active(p) => Some(ProxyLaw {
+                parallel_gain: free,
+                perpendicular_gain: free,
+                parallel_bias: free * p.f_push * sample.end_factor,
+            }),
+            Fixture::Passive(p) => {
+                let k_delta = p.speed_gain(sample.desired_speed, last_proxy_speed);
+                let g = k_s * k_delta;
+                let forward = coupling_force.dot(&sample.direction) >= 0.0;
+                let g_par = if forward { g } else { g * p.k_tau };
+                Some(ProxyLaw {
+                    parallel_gain: damped(g_par, b),
+                    perpendicular_gain: damped(g * p.k_tau, b),
+                    parallel_bias: 0.0,
+                })
+            }
+        }
+    }
+
+    /// The device force of the fixtures without a proxy (`none`, `impedance`), N.
+    pub fn direct_force(&self, sample: &FieldSample, master_velocity: &Vector) -> Option<Vector> {
+        match self {
+            Fixture::None => Some(Vector::zeros()),
+            Fixture::Impedance(p) if p.speed_guidance => {
+                Some((sample.desired_velocity() - master_velocity) * p.k_pf)
+            }
+            Fixture::Impedance(p) => {
+                Some(sample.direction.as_ref() * (p.f_push * sample.end_factor))
+            }
+            _ => None,
+        }
+    }
+}

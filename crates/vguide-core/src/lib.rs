@@ -1,0 +1,32 @@
+//! # vguide-core
+//!
+//! The mathematics of velocity-guiding virtual fixtures in a pseudo-admittance framework
+//! (Pezzementi, Okamura, Hager, ICRA 2007), as written out in the project's SPEC:
+//!
+//! path + speed profile → [guidance field](field) → [fixture](fixture) → proxy
+//! ([controller]) → device force ([limits]).
+//!
+//! No I/O, no threads, no allocation per tick. SI units throughout: m, s, N, kg.
+
+pub mod controller;
+pub mod error;
+pub mod field;
+pub mod fixture;
+pub mod limits;
+pub mod path;
+pub mod speed;
+pub mod tracking;
+
+/// The types most programs need.
+pub mod prelude {
+    pub use crate::controller::{Controller, FieldAt, MasterSample, TickOutput};
+    pub use crate::error::{CoreError, CoreResult};
+    pub use crate::field::{FieldSample, GuidanceField};
+    pub use crate::fixture::{Coupling, Fixture, PassiveParams, ProxyLaw, SpeedLoopParams};
+    pub use crate::limits::{Fault, ForceLimit};
+    pub use crate::path::{
+        Circle, Curve, Helix, LineSegment, Path, Point, Polyline, Projection, Vector,
+    };
+    pub use crate::speed::SpeedProfile;
+    pub use crate::tracking::{Tracker, TrackingConfig};
+}

@@ -1,0 +1,79 @@
+//! Force limits and the faults the controller latches.
+
+use crate::error::{CoreResult, positive};
+use crate::path::Vector;
+
+/// Saturates a force's magnitude, keeping its direction.
+///
+/// ```
+/// use vguide_core::limits::ForceLimit;
+/// use vguide_core::path::Vector;
+/// let limit = ForceLimit::new(3.0).unwrap();
+/// let (f, saturated) = limit.saturate(&Vector::new(6.0, 8.0, 0.0));
+/// assert!(saturated && (f - Vector::new(1.8, 2.4, 0.0)).norm() < 1e-12);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceLimit {
+    max_force_n: f64,
+}
+
+impl ForceLimit {
+    /// A limit of `max_force_n` newtons (finite, `> 0`).
+    pub fn new(max_force_n: f64) -> CoreResult<Self> {
+        Ok(Self {
+            max_force_n: positive("max_force", max_force_n)?,
+        })
+    }
+
+    /// The limit, N.
+    pub fn max_force(&self) -> f64 {
+        self.max_force_n
+    }
+
+    /// The force scaled down to the limit if needed, and whether it was.
+    /// A non-finite force maps to zero (and counts as saturated).
+    pub fn saturate(&self, force: &Vector) -> (Vector, bool) {
+        let n = force.norm();
+        if !n.is_finite() {
+            (Vector::zeros(), true)
+        } else if n > self.max_force_n {
+            (force * (self.max_force_n / n), true)
+        } else {
+            (*force, false)
+        }
+    }
+}
+
+/// Why the controller stopped commanding force. Latched until [`reset`](crate::controller::Controller::reset).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Fault {
+    /// An input of the tick was NaN or infinite.
+    #[error("non-finite input: {quantity}")]
+    NonFiniteInput {
+        /// Which input (`master position`, `master velocity`, `period`).
+        quantity: &'static str,
+    },
+    /// The servo period was not positive.
+    #[error("servo period must be > 0")]
+    InvalidPeriod,
+    /// The computed force (or proxy state) was NaN or infinite.
+    #[error("non-finite {quantity} computed")]
+    NonFiniteOutput {
+        /// Which quantity went non-finite.
+        quantity: &'static str,
+    },
+}
+
+pub(crate) fn all_finite(v: &Vector) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+/// Clamped variant of a limit check, for front ends that prefer to clip: `value` clamped
+/// into `[lo, hi]`, with NaN mapped to `lo`.
+pub fn clamp_or_low(value: f64, lo: f64, hi: f64) -> f64 {
+    if value.is_nan() {
+        lo
+    } else {
+        value.clamp(lo, hi)
+    }
+}

@@ -1,0 +1,103 @@
+use std::f64::consts::TAU;
+
+use nalgebra::Unit;
+
+use super::{Curve, Point, Projection, Vector, plane_basis, window_from_global};
+use crate::error::{CoreError, CoreResult};
+
+/// A full circle (closed), traversed counter-clockwise about its normal, starting at
+/// `center + radius·e1` where `(e1, e2, normal)` is a right-handed frame (`e1 = +x` for a
+/// normal along `+z`).
+///
+/// ```
+/// use vguide_core::path::{Circle, Curve, Point, Vector};
+/// let c = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
+/// assert!((c.length() - 2.0 * std::f64::consts::PI * 0.05).abs() < 1e-12);
+/// let p = c.nearest(&Point::new(0.0, 0.1, 0.0));
+/// assert!((p.point - Point::new(0.0, 0.05, 0.0)).norm() < 1e-12);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Circle {
+    center: Point,
+    radius: f64,
+    normal: Unit<Vector>,
+    e1: Vector,
+    e2: Vector,
+}
+
+impl Circle {
+    /// A circle of positive radius about a non-zero normal.
+    pub fn new(center: Point, radius: f64, normal: Vector) -> CoreResult<Self> {
+        if !center.iter().all(|c| c.is_finite()) {
+            return Err(CoreError::InvalidPath {
+                reason: "circle center must be finite".into(),
+            });
+        }
+        crate::error::positive("radius", radius)?;
+        if !normal.iter().all(|c| c.is_finite()) || normal.norm() < 1e-12 {
+            return Err(CoreError::InvalidPath {
+                reason: format!("circle normal {normal:?} must be finite and non-zero"),
+            });
+        }
+        let normal = Unit::new_normalize(normal);
+        let (e1, e2) = plane_basis(&normal);
+        Ok(Self {
+            center,
+            radius,
+            normal,
+            e1,
+            e2,
+        })
+    }
+
+    /// The circle's centre, m.
+    pub fn center(&self) -> Point {
+        self.center
+    }
+    /// The circle's radius, m.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+    /// The unit normal about which the circle runs counter-clockwise.
+    pub fn normal(&self) -> Unit<Vector> {
+        self.normal
+    }
+}
+
+impl Curve for Circle {
+    fn length(&self) -> f64 {
+        TAU * self.radius
+    }
+    fn is_closed(&self) -> bool {
+        true
+    }
+    fn point(&self, s: f64) -> Point {
+        let th = s / self.radius;
+        self.center + self.radius * (th.cos() * self.e1 + th.sin() * self.e2)
+    }
+    fn tangent(&self, s: f64) -> Unit<Vector> {
+        let th = s / self.radius;
+        Unit::new_unchecked(-th.sin() * self.e1 + th.cos() * self.e2)
+    }
+    fn nearest(&self, x: &Point) -> Projection {
+        let r = x - self.center;
+        let (u, v) = (r.dot(&self.e1), r.dot(&self.e2));
+        // At the axis every point is equally near; angle 0 is as good as any.
+        let th = if u.hypot(v) < 1e-15 {
+            0.0
+        } else {
+            v.atan2(u).rem_euclid(TAU)
+        };
+        let s = self.wrap(th * self.radius);
+        let point = self.point(s);
+        Projection {
+            s,
+            point,
+            distance: (x - point).norm(),
+            at_window_edge: false,
+        }
+    }
+    fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        window_from_global(self, x, s_lo, s_hi)
+    }
+}

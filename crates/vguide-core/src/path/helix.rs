@@ -1,0 +1,147 @@
+use std::f64::consts::TAU;
+
+use nalgebra::Unit;
+
+use super::{Curve, Point, Projection, Vector, plane_basis};
+use crate::error::{CoreError, CoreResult, positive};
+
+/// A circular helix (open) about `axis` through `center`: it starts at
+/// `center + radius·e1` and rises by `pitch` along the axis per turn, for `turns` turns.
+///
+/// ```
+/// use vguide_core::path::{Curve, Helix, Point, Vector};
+/// let h = Helix::new(Point::origin(), Vector::z(), 0.03, 0.01, 2.0).unwrap();
+/// let q = h.point(h.length() * 0.3);
+/// assert!((h.nearest(&q).s - h.length() * 0.3).abs() < 1e-9);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Helix {
+    center: Point,
+    axis: Unit<Vector>,
+    radius: f64,
+    rise_per_radian: f64,
+    /// |dP/dθ|, m per radian.
+    speed: f64,
+    turns: f64,
+    e1: Vector,
+    e2: Vector,
+}
+
+/// Angular step of the coarse scan before Newton refinement, rad.
+const SCAN_STEP_RAD: f64 = 0.25;
+
+impl Helix {
+    /// A helix with positive radius and turns; `pitch` (m per turn) may be any finite value.
+    pub fn new(
+        center: Point,
+        axis: Vector,
+        radius: f64,
+        pitch: f64,
+        turns: f64,
+    ) -> CoreResult<Self> {
+        positive("radius", radius)?;
+        positive("turns", turns)?;
+        crate::error::finite("pitch", pitch)?;
+        if !center.iter().all(|c| c.is_finite())
+            || !axis.iter().all(|c| c.is_finite())
+            || axis.norm() < 1e-12
+        {
+            return Err(CoreError::InvalidPath {
+                reason: "helix center and axis must be finite, axis non-zero".into(),
+            });
+        }
+        let axis = Unit::new_normalize(axis);
+        let (e1, e2) = plane_basis(&axis);
+        let rise_per_radian = pitch / TAU;
+        Ok(Self {
+            center,
+            axis,
+            radius,
+            rise_per_radian,
+            speed: radius.hypot(rise_per_radian),
+            turns,
+            e1,
+            e2,
+        })
+    }
+
+    fn at_angle(&self, th: f64) -> Point {
+        self.center
+            + self.radius * (th.cos() * self.e1 + th.sin() * self.e2)
+            + self.rise_per_radian * th * self.axis.as_ref()
+    }
+
+    fn squared_distance(&self, x: &Point, th: f64) -> f64 {
+        (self.at_angle(th) - x).norm_squared()
+    }
+}
+
+impl Curve for Helix {
+    fn length(&self) -> f64 {
+        self.speed * TAU * self.turns
+    }
+    fn is_closed(&self) -> bool {
+        false
+    }
+    fn point(&self, s: f64) -> Point {
+        self.at_angle(s.clamp(0.0, self.length()) / self.speed)
+    }
+    fn tangent(&self, s: f64) -> Unit<Vector> {
+        let th = s.clamp(0.0, self.length()) / self.speed;
+        let d = self.radius * (-th.sin() * self.e1 + th.cos() * self.e2)
+            + self.rise_per_radian * self.axis.as_ref();
+        Unit::new_unchecked(d / self.speed)
+    }
+    fn nearest(&self, x: &Point) -> Projection {
+        let mut p = self.nearest_in_range(x, 0.0, self.length());
+        p.at_window_edge = false;
+        p
+    }
+    fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        let lo = s_lo.max(0.0) / self.speed;
+        let hi = s_hi.min(self.length()).max(s_lo.max(0.0)) / self.speed;
+        // Coarse scan, then Newton on g(θ) = (P(θ) − x)·P'(θ) inside the best bracket.
+        let n = (((hi - lo) / SCAN_STEP_RAD).ceil() as usize).max(1);
+        let step = (hi - lo) / n as f64;
+        let (mut best_th, mut best_d2) = (lo, self.squared_distance(x, lo));
+        for i in 1..=n {
+            let th = lo + step * i as f64;
+            let d2 = self.squared_distance(x, th);
+            if d2 < best_d2 {
+                (best_th, best_d2) = (th, d2);
+            }
+        }
+        let (b_lo, b_hi) = ((best_th - step).max(lo), (best_th + step).min(hi));
+        let mut th = best_th;
+        let axial = self.rise_per_radian * self.axis.as_ref();
+        for _ in 0..12 {
+            let (c, s) = (th.cos(), th.sin());
+            let d1 = self.radius * (-s * self.e1 + c * self.e2) + axial;
+            let d2v = -self.radius * (c * self.e1 + s * self.e2);
+            let r = self.at_angle(th) - x;
+            let g = r.dot(&d1);
+            let dg = d1.norm_squared() + r.dot(&d2v);
+            if dg <= 0.0 {
+                break;
+            }
+            let next = (th - g / dg).clamp(b_lo, b_hi);
+            if (next - th).abs() < 1e-13 {
+                th = next;
+                break;
+            }
+            th = next;
+        }
+        if self.squared_distance(x, th) > best_d2 {
+            th = best_th;
+        }
+        let point = self.at_angle(th);
+        let edge_tol = 1e-9 / self.speed;
+        Projection {
+            s: th * self.speed,
+            point,
+            distance: (x - point).norm(),
+            at_window_edge: (th - lo).abs() < edge_tol && lo > 0.0
+                || (th - hi).abs() < edge_tol && hi < self.length() / self.speed,
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! Paths parametrised by arclength `s ∈ [0, L]`, with a continuous unit tangent.
+//!
+//! Every shape implements [`Curve`]; [`Path`] is the closed set of shapes that the rest of
+//! the crate works with (an enum, so that the per-tick path has static dispatch and no
+//! boxing).
+
+mod circle;
+mod helix;
+mod line;
+mod polyline;
+
+pub use circle::Circle;
+pub use helix::Helix;
+pub use line::LineSegment;
+pub use polyline::{MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline};
+
+use nalgebra::{Point3, Unit, Vector3};
+
+/// Position in the path's frame, metres.
+pub type Point = Point3<f64>;
+/// Direction or displacement, metres (or unitless for unit vectors).
+pub type Vector = Vector3<f64>;
+
+/// The nearest point of a path to a query point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    /// Arclength of the nearest point, m. For a closed path a windowed query may return
+    /// a value outside `[0, L)` (unwrapped around the window); wrap it with
+    /// [`Curve::wrap`].
+    pub s: f64,
+    /// The nearest point itself, m.
+    pub point: Point,
+    /// Distance from the query point to `point`, m.
+    pub distance: f64,
+    /// True when a windowed query found its minimum on the window's boundary rather than
+    /// inside it (the true nearest point may lie outside the window).
+    pub at_window_edge: bool,
+}
+
+/// A curve parametrised by arclength.
+pub trait Curve {
+    /// Total arclength `L`, m.
+    fn length(&self) -> f64;
+    /// True when the curve closes on itself (its `s` wraps at `L`).
+    fn is_closed(&self) -> bool;
+    /// The point at arclength `s` (wrapped or clamped into range first), m.
+    fn point(&self, s: f64) -> Point;
+    /// The unit tangent at `s`, continuous in `s`.
+    fn tangent(&self, s: f64) -> Unit<Vector>;
+    /// The globally nearest point to `x`.
+    fn nearest(&self, x: &Point) -> Projection;
+    /// The nearest point to `x` among those with arclength in `[s_lo, s_hi]`.
+    ///
+    /// On a closed curve the range may extend past `0` or `L`; the returned `s` is then in
+    /// the same unwrapped coordinate as the range. On an open curve the range is clipped
+    /// to `[0, L]`.
+    fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection;
+
+    /// The arclength window `[lo, hi]` a tracker should search around `s` for a requested
+    /// half-width. Shapes with discrete structure (polylines) may narrow it to bound the
+    /// work per query.
+    fn tracking_window(&self, s: f64, half_width_m: f64) -> (f64, f64) {
+        (s - half_width_m, s + half_width_m)
+    }
+
+    /// Wraps (closed) or clamps (open) an arclength into the curve's range.
+    fn wrap(&self, s: f64) -> f64 {
+        let l = self.length();
+        if self.is_closed() {
+            let w = s.rem_euclid(l);
+            // rem_euclid can return exactly l for tiny negative inputs.
+            if w >= l { 0.0 } else { w }
+        } else {
+            s.clamp(0.0, l)
+        }
+    }
+}
+
+/// Any of the path shapes vguide supports.
+#[derive(Debug, Clone)]
+pub enum Path {
+    /// A straight segment.
+    Line(LineSegment),
+    /// A full circle (closed).
+    Circle(Circle),
+    /// A circular helix.
+    Helix(Helix),
+    /// A sampled path, open or closed.
+    Polyline(Polyline),
+}
+
+macro_rules! dispatch {
+    ($self:ident, $p:ident => $e:expr) => {
+        match $self {
+            Path::Line($p) => $e,
+            Path::Circle($p) => $e,
+            Path::Helix($p) => $e,
+            Path::Polyline($p) => $e,
+        }
+    };
+}
+
+impl Curve for Path {
+    fn length(&self) -> f64 {
+        dispatch!(self, p => p.length())
+    }
+    fn is_closed(&self) -> bool {
+        dispatch!(self, p => p.is_closed())
+    }
+    fn point(&self, s: f64) -> Point {
+        dispatch!(self, p => p.point(s))
+    }
+    fn tangent(&self, s: f64) -> Unit<Vector> {
+        dispatch!(self, p => p.tangent(s))
+    }
+    fn nearest(&self, x: &Point) -> Projection {
+        dispatch!(self, p => p.nearest(x))
+    }
+    fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        dispatch!(self, p => p.nearest_in_range(x, s_lo, s_hi))
+    }
+    fn tracking_window(&self, s: f64, half_width_m: f64) -> (f64, f64) {
+        dispatch!(self, p => p.tracking_window(s, half_width_m))
+    }
+}
+
+impl From<LineSegment> for Path {
+    fn from(p: LineSegment) -> Self {
+        Path::Line(p)
+    }
+}
+impl From<Circle> for Path {
+    fn from(p: Circle) -> Self {
+        Path::Circle(p)
+    }
+}
+impl From<Helix> for Path {
+    fn from(p: Helix) -> Self {
+        Path::Helix(p)
+    }
+}
+impl From<Polyline> for Path {
+    fn from(p: Polyline) -> Self {
+        Path::Polyline(p)
+    }
+}
+
+/// Two unit vectors `(e1, e2)` completing `n` to a right-handed orthonormal frame, with
+/// `e1 × e2 = n`. Deterministic, so a circle with normal `+z` starts on `+x`.
+pub(crate) fn plane_basis(n: &Unit<Vector>) -> (Vector, Vector) {
+    let seed = if n.x.abs() < 0.9 {
+        Vector::x()
+    } else {
+        Vector::y()
+    };
+    let e1 = (seed - n.as_ref() * seed.dot(n)).normalize();
+    let e2 = n.cross(&e1);
+    (e1, e2)
+}
+
+/// For a closed curve: the representative `s + k·L` nearest to `centre`.
+pub(crate) fn unwrap_near(s: f64, centre: f64, length: f64) -> f64 {
+    s + ((centre - s) / length).round() * length
+}
+
+/// Shared windowed projection for shapes whose global nearest point is cheap: take the
+/// global answer if it lies in the window, otherwise the nearer window end.
+pub(crate) fn window_from_global<C: Curve + ?Sized>(
+    curve: &C,
+    x: &Point,
+    s_lo: f64,
+    s_hi: f64,
+) -> Projection {
+    let (lo, hi) = if curve.is_closed() {
+        (s_lo, s_hi)
+    } else {
+        (s_lo.max(0.0), s_hi.min(curve.length()))
+    };
+    let global = curve.nearest(x);
+    let s = if curve.is_closed() {
+        unwrap_near(global.s, 0.5 * (lo + hi), curve.length())
+    } else {
+        global.s
+    };
+    if s >= lo && s <= hi {
+        return Projection {
+            s,
+            at_window_edge: false,
+            ..global
+        };
+    }
+    let at = |s_end: f64| {
+        let point = curve.point(s_end);
+        Projection {
+            s: s_end,
+            point,
+            distance: (x - point).norm(),
+            at_window_edge: true,
+        }
+    };
+    let (a, b) = (at(lo), at(hi));
+    if a.distance <= b.distance { a } else { b }
+}

@@ -1,0 +1,289 @@
+use nalgebra::Unit;
+use parry3d_f64::math::Vector as ParryVector;
+use parry3d_f64::query::PointQueryWithLocation;
+use parry3d_f64::shape::{Polyline as ParryPolyline, SegmentPointLocation};
+
+use super::{Curve, Point, Projection, Vector};
+use crate::error::{CoreError, CoreResult};
+
+/// Most segments a tracking window spans on either side of the current one. A window of
+/// ±32 segments costs about 0.4 µs whatever the polyline's size.
+pub const MAX_WINDOW_SEGMENTS: usize = 32;
+
+/// Segments shorter than this are rejected as zero-length, m.
+pub const MIN_SEGMENT_LENGTH_M: f64 = 1e-9;
+
+/// A sampled path through vertices, open or closed, parametrised by arclength.
+///
+/// The tangent is continuous: each vertex carries the normalised mean of its two segment
+/// directions, and the tangent is interpolated linearly across every segment (and
+/// renormalised), so the guidance force does not chatter at vertices. Global nearest-point
+/// queries use parry's bounding-volume hierarchy; windowed queries scan the segments in
+/// the window directly.
+///
+/// ```
+/// use vguide_core::path::{Curve, Point, Polyline};
+/// let p = Polyline::new(
+///     vec![Point::origin(), Point::new(1.0, 0.0, 0.0), Point::new(1.0, 1.0, 0.0)],
+///     false,
+/// ).unwrap();
+/// assert_eq!(p.length(), 2.0);
+/// let q = p.nearest(&Point::new(1.2, 0.5, 0.0));
+/// assert!((q.s - 1.5).abs() < 1e-12);
+/// ```
+#[derive(Clone)]
+pub struct Polyline {
+    vertices: Vec<Point>,
+    closed: bool,
+    /// Arclength at the start of each segment, plus `L` at the end: `segments + 1` entries.
+    cumulative_s: Vec<f64>,
+    segment_direction: Vec<Vector>,
+    vertex_tangent: Vec<Vector>,
+    index: ParryPolyline,
+}
+
+impl std::fmt::Debug for Polyline {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Polyline")
+            .field("vertices", &self.vertices.len())
+            .field("closed", &self.closed)
+            .field("length", &self.length())
+            .finish()
+    }
+}
+
+impl Polyline {
+    /// A polyline through `vertices`. Rejects non-finite vertices, fewer than two
+    /// vertices, and zero-length segments (naming the first offending vertex). A closed
+    /// polyline may repeat its first vertex at the end; the repeat is dropped.
+    pub fn new(mut vertices: Vec<Point>, closed: bool) -> CoreResult<Self> {
+        if let Some(i) = vertices
+            .iter()
+            .position(|v| !v.iter().all(|c| c.is_finite()))
+        {
+            return Err(CoreError::InvalidPath {
+                reason: format!(
+                    "vertex {i} is not finite: {:?}",
+                    vertices[i].coords.as_slice()
+                ),
+            });
+        }
+        if closed
+            && vertices.len() > 2
+            && (vertices[0] - vertices[vertices.len() - 1]).norm() < MIN_SEGMENT_LENGTH_M
+        {
+            vertices.pop();
+        }
+        let min_vertices = if closed { 3 } else { 2 };
+        if vertices.len() < min_vertices {
+            return Err(CoreError::InvalidPath {
+                reason: format!(
+                    "a {} polyline needs at least {min_vertices} distinct points, got {}",
+                    if closed { "closed" } else { "open" },
+                    vertices.len()
+                ),
+            });
+        }
+        let n = vertices.len();
+        let segments = if closed { n } else { n - 1 };
+        let mut cumulative_s = Vec::with_capacity(segments + 1);
+        let mut segment_direction = Vec::with_capacity(segments);
+        cumulative_s.push(0.0);
+        for i in 0..segments {
+            let d = vertices[(i + 1) % n] - vertices[i];
+            let len = d.norm();
+            if len < MIN_SEGMENT_LENGTH_M {
+                return Err(CoreError::InvalidPath {
+                    reason: format!(
+                        "zero-length segment between vertices {i} and {} (length {len:e} m, need >= {MIN_SEGMENT_LENGTH_M:e} m); merge duplicate samples first",
+                        (i + 1) % n
+                    ),
+                });
+            }
+            cumulative_s.push(cumulative_s[i] + len);
+            segment_direction.push(d / len);
+        }
+        let vertex_tangent = (0..n)
+            .map(|i| {
+                let after = if i < segments {
+                    Some(segment_direction[i])
+                } else {
+                    None
+                };
+                let before = if i > 0 {
+                    Some(segment_direction[i - 1])
+                } else if closed {
+                    Some(segment_direction[segments - 1])
+                } else {
+                    None
+                };
+                match (before, after) {
+                    (Some(b), Some(a)) => {
+                        let m = a + b;
+                        // A full reversal has no mean direction; keep the outgoing one.
+                        if m.norm() < 1e-9 { a } else { m.normalize() }
+                    }
+                    (Some(d), None) | (None, Some(d)) => d,
+                    (None, None) => unreachable!("at least one segment exists"),
+                }
+            })
+            .collect();
+        let parry_vertices = vertices
+            .iter()
+            .map(|v| ParryVector::new(v.x, v.y, v.z))
+            .collect::<Vec<_>>();
+        let indices = (0..segments)
+            .map(|i| [i as u32, ((i + 1) % n) as u32])
+            .collect();
+        let index = ParryPolyline::new(parry_vertices, Some(indices));
+        Ok(Self {
+            vertices,
+            closed,
+            cumulative_s,
+            segment_direction,
+            vertex_tangent,
+            index,
+        })
+    }
+
+    /// The vertices, m.
+    pub fn vertices(&self) -> &[Point] {
+        &self.vertices
+    }
+
+    /// Number of segments.
+    pub fn segment_count(&self) -> usize {
+        self.segment_direction.len()
+    }
+
+    /// Index of the segment containing the (wrapped or clamped) arclength `s`.
+    pub fn segment_at(&self, s: f64) -> usize {
+        let s = self.wrap(s);
+        let i = self.cumulative_s.partition_point(|&c| c <= s);
+        i.saturating_sub(1).min(self.segment_count() - 1)
+    }
+
+    /// Arclength of vertex `k` in unwrapped coordinates: on a closed polyline `k` may be
+    /// negative or exceed the segment count; on an open one it is clamped.
+    fn vertex_s(&self, k: isize) -> f64 {
+        let m = self.segment_count() as isize;
+        if self.closed {
+            let laps = k.div_euclid(m);
+            self.cumulative_s[k.rem_euclid(m) as usize] + laps as f64 * self.length()
+        } else {
+            self.cumulative_s[k.clamp(0, m) as usize]
+        }
+    }
+
+    /// Nearest point on segment `i` (unwrapped start `s0`), restricted to `[lo, hi]`.
+    fn project_on_segment(&self, x: &Point, i: usize, s0: f64, lo: f64, hi: f64) -> (f64, Point) {
+        let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
+        let t_min = (lo - s0).max(0.0);
+        let t_max = (hi - s0).min(len);
+        let a = self.vertices[i];
+        let t = (x - a)
+            .dot(&self.segment_direction[i])
+            .clamp(t_min, t_max.max(t_min));
+        (s0 + t, a + self.segment_direction[i] * t)
+    }
+}
+
+impl Curve for Polyline {
+    fn length(&self) -> f64 {
+        self.cumulative_s[self.segment_count()]
+    }
+    fn is_closed(&self) -> bool {
+        self.closed
+    }
+    fn point(&self, s: f64) -> Point {
+        let s = self.wrap(s);
+        let i = self.segment_at(s);
+        let t = s - self.cumulative_s[i];
+        self.vertices[i] + self.segment_direction[i] * t
+    }
+    fn tangent(&self, s: f64) -> Unit<Vector> {
+        let s = self.wrap(s);
+        let i = self.segment_at(s);
+        let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
+        let u = ((s - self.cumulative_s[i]) / len).clamp(0.0, 1.0);
+        let j = (i + 1) % self.vertices.len();
+        let t = self.vertex_tangent[i] * (1.0 - u) + self.vertex_tangent[j] * u;
+        let n = t.norm();
+        if n < 1e-9 {
+            Unit::new_unchecked(self.segment_direction[i])
+        } else {
+            Unit::new_unchecked(t / n)
+        }
+    }
+    fn nearest(&self, x: &Point) -> Projection {
+        let (proj, (seg, location)) = self
+            .index
+            .project_local_point_and_get_location(ParryVector::new(x.x, x.y, x.z), false);
+        let i = seg as usize;
+        let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
+        let u = match location {
+            SegmentPointLocation::OnVertex(0) => 0.0,
+            SegmentPointLocation::OnVertex(_) => 1.0,
+            SegmentPointLocation::OnEdge(w) => w[1],
+        };
+        let s = self.wrap(self.cumulative_s[i] + u * len);
+        let point = Point::new(proj.point.x, proj.point.y, proj.point.z);
+        Projection {
+            s,
+            point,
+            distance: (x - point).norm(),
+            at_window_edge: false,
+        }
+    }
+    fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        let (lo, hi) = if self.closed {
+            (s_lo, s_hi.max(s_lo))
+        } else {
+            (s_lo.max(0.0), s_hi.min(self.length()).max(s_lo.max(0.0)))
+        };
+        let m = self.segment_count() as isize;
+        let lap = if self.closed {
+            (lo / self.length()).floor()
+        } else {
+            0.0
+        };
+        let mut k = self.segment_at(lo - lap * self.length()) as isize + lap as isize * m;
+        let mut best = (f64::INFINITY, lo, Point::origin());
+        loop {
+            let s0 = self.vertex_s(k);
+            let i = k.rem_euclid(m) as usize;
+            let (s, p) = self.project_on_segment(x, i, s0, lo, hi);
+            let d2 = (x - p).norm_squared();
+            if d2 < best.0 {
+                best = (d2, s, p);
+            }
+            k += 1;
+            if self.vertex_s(k) >= hi || (!self.closed && k >= m) {
+                break;
+            }
+        }
+        let (d2, s, point) = best;
+        let tol = 1e-12 * self.length().max(1.0);
+        let at_lo = (s - lo).abs() <= tol && (self.closed || lo > 0.0);
+        let at_hi = (s - hi).abs() <= tol && (self.closed || hi < self.length());
+        Projection {
+            s,
+            point,
+            distance: d2.sqrt(),
+            at_window_edge: at_lo || at_hi,
+        }
+    }
+    fn tracking_window(&self, s: f64, half_width_m: f64) -> (f64, f64) {
+        let m = self.segment_count() as isize;
+        let lap = if self.closed {
+            (s / self.length()).floor()
+        } else {
+            0.0
+        };
+        let k = self.segment_at(s - lap * self.length()) as isize + lap as isize * m;
+        let w = MAX_WINDOW_SEGMENTS as isize;
+        let lo = (s - half_width_m).max(self.vertex_s(k - w));
+        let hi = (s + half_width_m).min(self.vertex_s(k + w + 1));
+        (lo, hi)
+    }
+}

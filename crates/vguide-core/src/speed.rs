@@ -1,0 +1,140 @@
+//! Speed profiles `v(s) ≥ 0` over a path's arclength.
+
+use std::f64::consts::TAU;
+
+use crate::error::{CoreError, CoreResult, finite, non_negative, positive};
+
+/// A desired speed as a function of arclength, m/s. Never negative.
+///
+/// ```
+/// use vguide_core::speed::SpeedProfile;
+/// let v = SpeedProfile::sinusoid(0.05, 0.02, 1.0, 0.0, 0.3).unwrap();
+/// assert!((v.at(0.0) - 0.07).abs() < 1e-12);
+/// assert!((v.at(0.15) - 0.03).abs() < 1e-12);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpeedProfile {
+    /// The same speed everywhere.
+    Constant {
+        /// Speed, m/s.
+        speed: f64,
+    },
+    /// `v₀ + v₁·cos(2π·n·s/L + φ)`; on a circle with `n = 1` this is `v₀ + v₁ cos θ`.
+    Sinusoid {
+        /// Mean speed `v₀`, m/s.
+        mean: f64,
+        /// Amplitude `v₁`, m/s (`|v₁| ≤ v₀`).
+        amplitude: f64,
+        /// Cycles `n` over the path's length.
+        cycles: f64,
+        /// Phase `φ`, rad.
+        phase: f64,
+        /// The path length `L` the cycles are spread over, m.
+        length: f64,
+    },
+    /// Linear interpolation in a table of `(s, v)`; held constant outside it.
+    Table {
+        /// Strictly increasing arclengths, m.
+        s: Vec<f64>,
+        /// Speeds at those arclengths, m/s.
+        v: Vec<f64>,
+    },
+}
+
+impl SpeedProfile {
+    /// A constant speed (`>= 0`).
+    pub fn constant(speed: f64) -> CoreResult<Self> {
+        Ok(Self::Constant {
+            speed: non_negative("speed", speed)?,
+        })
+    }
+
+    /// A sinusoid over a path of length `length`; rejects profiles that would go negative.
+    pub fn sinusoid(
+        mean: f64,
+        amplitude: f64,
+        cycles: f64,
+        phase: f64,
+        length: f64,
+    ) -> CoreResult<Self> {
+        non_negative("mean", mean)?;
+        finite("amplitude", amplitude)?;
+        finite("cycles", cycles)?;
+        finite("phase", phase)?;
+        positive("length", length)?;
+        if amplitude.abs() > mean {
+            return Err(CoreError::OutOfRange {
+                name: "amplitude",
+                value: amplitude,
+                range: "|amplitude| <= mean, so that the speed is never negative",
+            });
+        }
+        Ok(Self::Sinusoid {
+            mean,
+            amplitude,
+            cycles,
+            phase,
+            length,
+        })
+    }
+
+    /// A piecewise-linear table; `s` strictly increasing, all values finite, `v >= 0`.
+    pub fn table(s: Vec<f64>, v: Vec<f64>) -> CoreResult<Self> {
+        if s.len() != v.len() || s.is_empty() {
+            return Err(CoreError::InvalidSpeedProfile {
+                reason: format!(
+                    "table needs equal, non-zero numbers of s and v values (got {} and {})",
+                    s.len(),
+                    v.len()
+                ),
+            });
+        }
+        for (i, (&si, &vi)) in s.iter().zip(&v).enumerate() {
+            if !si.is_finite() {
+                return Err(CoreError::InvalidSpeedProfile {
+                    reason: format!("s[{i}] = {si}: must be finite"),
+                });
+            }
+            if !(vi.is_finite() && vi >= 0.0) {
+                return Err(CoreError::InvalidSpeedProfile {
+                    reason: format!("v[{i}] = {vi}: must be finite and >= 0"),
+                });
+            }
+            if i > 0 && si <= s[i - 1] {
+                return Err(CoreError::InvalidSpeedProfile {
+                    reason: format!(
+                        "s[{i}] = {si}: must be greater than s[{}] = {}",
+                        i - 1,
+                        s[i - 1]
+                    ),
+                });
+            }
+        }
+        Ok(Self::Table { s, v })
+    }
+
+    /// The desired speed at arclength `s`, m/s.
+    pub fn at(&self, s: f64) -> f64 {
+        match self {
+            Self::Constant { speed } => *speed,
+            Self::Sinusoid {
+                mean,
+                amplitude,
+                cycles,
+                phase,
+                length,
+            } => (mean + amplitude * (TAU * cycles * s / length + phase).cos()).max(0.0),
+            Self::Table { s: ss, v } => {
+                let i = ss.partition_point(|&x| x <= s);
+                if i == 0 {
+                    v[0]
+                } else if i == ss.len() {
+                    v[v.len() - 1]
+                } else {
+                    let u = (s - ss[i - 1]) / (ss[i] - ss[i - 1]);
+                    v[i - 1] + u * (v[i] - v[i - 1])
+                }
+            }
+        }
+    }
+}

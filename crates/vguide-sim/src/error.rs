@@ -1,0 +1,106 @@
+//! Errors of scenario configuration and simulation inputs.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// An invalid scenario, input file or parameter. Every variant names where the problem is.
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// A config key has a value outside its range.
+    #[error("{key} = {value}: must be {range}")]
+    OutOfRange {
+        /// The config key, as `table.key`.
+        key: String,
+        /// The rejected value, as written.
+        value: String,
+        /// The valid range in words.
+        range: String,
+    },
+    /// A required key is missing for the chosen kind.
+    #[error("{key} is required when {context}")]
+    MissingKey {
+        /// The missing key.
+        key: String,
+        /// Why it is needed.
+        context: String,
+    },
+    /// The TOML could not be parsed.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The config file.
+        path: PathBuf,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A data file (polyline or hand-force CSV) is malformed.
+    #[error("{path}:{line}: {message}")]
+    DataFile {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number (0 when the problem is the whole file).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A core object rejected its parameters.
+    #[error("{context}: {source}")]
+    Core {
+        /// Which table or object.
+        context: String,
+        /// The core error.
+        source: vguide_core::error::CoreError,
+    },
+}
+
+pub(crate) fn check_positive(key: &str, v: f64) -> Result<f64, SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(SimError::OutOfRange {
+            key: key.into(),
+            value: v.to_string(),
+            range: "finite and > 0".into(),
+        })
+    }
+}
+
+pub(crate) fn check_non_negative(key: &str, v: f64) -> Result<f64, SimError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(SimError::OutOfRange {
+            key: key.into(),
+            value: v.to_string(),
+            range: "finite and >= 0".into(),
+        })
+    }
+}
+
+pub(crate) fn check_finite(key: &str, v: f64) -> Result<f64, SimError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SimError::OutOfRange {
+            key: key.into(),
+            value: v.to_string(),
+            range: "finite".into(),
+        })
+    }
+}
+
+/// Maps a core error into a config error, naming the table.
+pub(crate) fn core(context: &str) -> impl FnOnce(vguide_core::error::CoreError) -> SimError + '_ {
+    move |source| SimError::Core {
+        context: context.into(),
+        source,
+    }
+}

@@ -1,0 +1,16 @@
+//! # vguide-sim
+//!
+//! Sampled-data simulation of a haptic device under a vguide fixture: the device's
+//! dynamics ([device]), scripted hand forces ([input]), TOML scenarios ([scenario]), the
+//! tick loop ([runner]), and closed-form references ([analytic]).
+
+pub mod analytic;
+pub mod device;
+pub mod error;
+pub mod input;
+pub mod runner;
+pub mod scenario;
+
+pub use error::SimError;
+pub use runner::{CSV_HEADER, Record};
+pub use scenario::{Scenario, ScenarioConfig};
