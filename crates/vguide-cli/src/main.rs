@@ -1,1 +1,41 @@
-fn main() {}
+//! `vguide`: haptic guidance of velocity. Simulate fixtures on a simulated device and
+//! reproduce the paper's results.
+
+mod plot;
+mod reproduce;
+mod simulate;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Haptic guidance of velocity: virtual fixtures that guide direction and speed.
+#[derive(Parser)]
+#[command(name = "vguide", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a scenario (TOML) on the built-in simulated device; write one CSV row per tick.
+    Simulate(simulate::Args),
+    /// Regenerate the paper's section V (Figs. 2-3, zero-input response) from Table I.
+    Reproduce(reproduce::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -132,6 +132,18 @@ impl Controller {
         Ok(())
     }
 
+    /// Places the proxy (for starting a simulation from a stretched spring). Rejects
+    /// non-finite values. Without it the proxy starts at the master on the first tick.
+    pub fn place_proxy(&mut self, position: Point, velocity: Vector) -> Result<(), Fault> {
+        if !all_finite(&position.coords) || !all_finite(&velocity) {
+            return Err(Fault::NonFiniteInput {
+                quantity: "proxy state",
+            });
+        }
+        self.proxy = Some((position, velocity));
+        Ok(())
+    }
+
     /// Clears a latched fault. The proxy restarts at the master and the path is
     /// re-acquired on the next tick.
     pub fn reset(&mut self) {

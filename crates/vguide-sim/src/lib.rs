@@ -8,6 +8,7 @@ pub mod analytic;
 pub mod device;
 pub mod error;
 pub mod input;
+pub mod reference;
 pub mod runner;
 pub mod scenario;
 

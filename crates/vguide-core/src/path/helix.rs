@@ -74,6 +74,28 @@ impl Helix {
     fn squared_distance(&self, x: &Point, th: f64) -> f64 {
         (self.at_angle(th) - x).norm_squared()
     }
+
+    /// Newton on `g(θ) = (P(θ) − x)·P'(θ)` from `th`, kept inside `[lo, hi]`.
+    fn refine(&self, x: &Point, mut th: f64, lo: f64, hi: f64) -> f64 {
+        let axial = self.rise_per_radian * self.axis.as_ref();
+        for _ in 0..12 {
+            let (c, s) = (th.cos(), th.sin());
+            let d1 = self.radius * (-s * self.e1 + c * self.e2) + axial;
+            let d2 = -self.radius * (c * self.e1 + s * self.e2);
+            let r = self.at_angle(th) - x;
+            let dg = d1.norm_squared() + r.dot(&d2);
+            if dg <= 0.0 {
+                break;
+            }
+            let next = (th - r.dot(&d1) / dg).clamp(lo, hi);
+            let done = (next - th).abs() < 1e-13;
+            th = next;
+            if done {
+                break;
+            }
+        }
+        th
+    }
 }
 
 impl Curve for Helix {
@@ -100,39 +122,30 @@ impl Curve for Helix {
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
         let lo = s_lo.max(0.0) / self.speed;
         let hi = s_hi.min(self.length()).max(s_lo.max(0.0)) / self.speed;
-        // Coarse scan, then Newton on g(θ) = (P(θ) − x)·P'(θ) inside the best bracket.
+        // Coarse scan; every local minimum of the samples (about one per turn) is refined
+        // by Newton, since neighbouring turns can be almost equally near.
         let n = (((hi - lo) / SCAN_STEP_RAD).ceil() as usize).max(1);
         let step = (hi - lo) / n as f64;
-        let (mut best_th, mut best_d2) = (lo, self.squared_distance(x, lo));
-        for i in 1..=n {
-            let th = lo + step * i as f64;
-            let d2 = self.squared_distance(x, th);
-            if d2 < best_d2 {
-                (best_th, best_d2) = (th, d2);
+        let sample = |i: usize| self.squared_distance(x, lo + step * i as f64);
+        let (mut th, mut best_d2) = (lo, f64::INFINITY);
+        let (mut prev, mut here) = (f64::INFINITY, sample(0));
+        for i in 0..=n {
+            let next = if i < n { sample(i + 1) } else { f64::INFINITY };
+            if here <= prev && here <= next {
+                let centre = lo + step * i as f64;
+                let refined =
+                    self.refine(x, centre, (centre - step).max(lo), (centre + step).min(hi));
+                let refined_d2 = self.squared_distance(x, refined);
+                let (candidate, d2) = if refined_d2 <= here {
+                    (refined, refined_d2)
+                } else {
+                    (centre, here)
+                };
+                if d2 < best_d2 {
+                    (th, best_d2) = (candidate, d2);
+                }
             }
-        }
-        let (b_lo, b_hi) = ((best_th - step).max(lo), (best_th + step).min(hi));
-        let mut th = best_th;
-        let axial = self.rise_per_radian * self.axis.as_ref();
-        for _ in 0..12 {
-            let (c, s) = (th.cos(), th.sin());
-            let d1 = self.radius * (-s * self.e1 + c * self.e2) + axial;
-            let d2v = -self.radius * (c * self.e1 + s * self.e2);
-            let r = self.at_angle(th) - x;
-            let g = r.dot(&d1);
-            let dg = d1.norm_squared() + r.dot(&d2v);
-            if dg <= 0.0 {
-                break;
-            }
-            let next = (th - g / dg).clamp(b_lo, b_hi);
-            if (next - th).abs() < 1e-13 {
-                th = next;
-                break;
-            }
-            th = next;
-        }
-        if self.squared_distance(x, th) > best_d2 {
-            th = best_th;
+            (prev, here) = (here, next);
         }
         let point = self.at_angle(th);
         let edge_tol = 1e-9 / self.speed;

@@ -1,0 +1,180 @@
+//! Figures: stacked line-chart panels, PNG or SVG by file extension, with DejaVu Sans
+//! embedded so that no system font library is needed.
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::{Context, Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        // The font is compiled in and known to be valid; a failure would only lose labels.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// One curve.
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// Line colour.
+    pub color: RGBColor,
+    /// Draw dashed (for references and analytic overlays).
+    pub dashed: bool,
+}
+
+impl Series {
+    /// A solid curve.
+    pub fn solid(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color,
+            dashed: false,
+        }
+    }
+    /// A dashed curve.
+    pub fn dashed(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color,
+            dashed: true,
+        }
+    }
+}
+
+/// One chart in a figure.
+pub struct Panel {
+    /// Caption above the chart.
+    pub title: String,
+    /// X-axis label.
+    pub x_label: String,
+    /// Y-axis label.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Put the legend at the lower right instead of the upper right.
+    pub legend_lower_right: bool,
+}
+
+/// Colours used across figures.
+pub const BLUE: RGBColor = RGBColor(31, 119, 180);
+/// Second curve.
+pub const ORANGE: RGBColor = RGBColor(255, 127, 14);
+/// Third curve.
+pub const GREEN: RGBColor = RGBColor(44, 160, 44);
+/// References.
+pub const GREY: RGBColor = RGBColor(90, 90, 90);
+/// Fourth curve.
+pub const RED: RGBColor = RGBColor(214, 39, 40);
+
+/// Draws `panels` stacked vertically into `path` (`.svg` gives SVG, anything else PNG).
+pub fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
+    register_font();
+    let size = (1000, 360 * panels.len().max(1) as u32);
+    let is_svg = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    if is_svg {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        draw_on(&root, panels)?;
+        root.present()
+            .map_err(|e| anyhow!("{e}"))
+            .with_context(|| format!("writing {}", path.display()))?;
+    } else {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        draw_on(&root, panels)?;
+        root.present()
+            .map_err(|e| anyhow!("{e}"))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in panel.series.iter().flat_map(|s| s.points.iter()) {
+        if p.0.is_finite() && p.1.is_finite() {
+            x = (x.0.min(p.0), x.1.max(p.0));
+            y = (y.0.min(p.1), y.1.max(p.1));
+        }
+    }
+    if !x.0.is_finite() {
+        x = (0.0, 1.0);
+        y = (0.0, 1.0);
+    }
+    if x.1 - x.0 < 1e-12 {
+        x.1 = x.0 + 1.0;
+    }
+    let pad = ((y.1 - y.0) * 0.06).max(1e-9);
+    ((x.0, x.1), (y.0 - pad, y.1 + pad))
+}
+
+fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let ((x0, x1), (y0, y1)) = bounds(panel);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(72)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.x_label.as_str())
+            .y_desc(panel.y_label.as_str())
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        for s in &panel.series {
+            let color = s.color;
+            let pts = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite());
+            let anno = if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .map_err(err)?
+            };
+            anno.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
+            });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .position(if panel.legend_lower_right {
+                SeriesLabelPosition::LowerRight
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! Path geometry: arclength parametrisation, tangent continuity, nearest points against
+//! brute force, windowed against global, rejection of degenerate input.
+
+use proptest::prelude::*;
+use vguide_core::prelude::*;
+
+/// Nearest point by dense sampling: an independent, slow reference.
+fn brute_nearest(path: &Path, x: &Point, samples: usize) -> f64 {
+    let l = path.length();
+    (0..=samples)
+        .map(|i| (path.point(l * i as f64 / samples as f64) - x).norm())
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn shapes() -> Vec<Path> {
+    let zig: Vec<Point> = (0..40)
+        .map(|i| {
+            let t = i as f64 * 0.1;
+            Point::new(t * 0.03, 0.02 * t.sin(), 0.01 * (2.0 * t).cos())
+        })
+        .collect();
+    vec![
+        LineSegment::new(Point::new(0.01, 0.0, 0.0), Point::new(0.1, 0.05, -0.02))
+            .unwrap()
+            .into(),
+        Circle::new(Point::new(0.0, 0.01, 0.0), 0.05, Vector::new(0.3, 0.2, 1.0))
+            .unwrap()
+            .into(),
+        Helix::new(Point::origin(), Vector::z(), 0.03, 0.02, 2.5)
+            .unwrap()
+            .into(),
+        Polyline::new(zig.clone(), false).unwrap().into(),
+        Polyline::new(zig[..20].to_vec(), true).unwrap().into(),
+    ]
+}
+
+#[test]
+fn parametrisation_is_by_arclength_and_tangent_is_its_derivative() {
+    for path in shapes() {
+        let l = path.length();
+        let n = 4000;
+        let h = l / n as f64;
+        let mut total = 0.0;
+        for i in 0..n {
+            let (a, b) = (path.point(h * i as f64), path.point(h * (i + 1) as f64));
+            total += (b - a).norm();
+            // Central difference of P(s) against the tangent (skipping polyline vertices,
+            // where P is only C0: the tangent there is interpolated by design).
+            if !matches!(path, Path::Polyline(_)) {
+                let s = h * (i as f64 + 0.5);
+                let d = (path.point(s + 1e-7) - path.point(s - 1e-7)) / 2e-7;
+                assert!(
+                    (d - path.tangent(s).into_inner()).norm() < 1e-5,
+                    "{path:?} at s = {s}"
+                );
+            }
+        }
+        if let Path::Polyline(poly) = &path {
+            // Chords cut a polyline's corners; sum the edges instead.
+            let v = poly.vertices();
+            let closing = if path.is_closed() {
+                (v[0] - v[v.len() - 1]).norm()
+            } else {
+                0.0
+            };
+            total = v.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>() + closing;
+        }
+        assert!(
+            (total - l).abs() < 1e-6 * l.max(1.0),
+            "{path:?}: chord sum {total} vs length {l}"
+        );
+    }
+}
+
+#[test]
+fn tangent_is_unit_and_continuous() {
+    for path in shapes() {
+        let l = path.length();
+        let n = 20_000;
+        let mut prev = path.tangent(0.0);
+        for i in 1..=n {
+            let t = path.tangent(l * i as f64 / n as f64);
+            assert!((t.norm() - 1.0).abs() < 1e-12);
+            // Step 5e-5 of the length: a jump would be a vertex discontinuity.
+            assert!(
+                (t.into_inner() - prev.into_inner()).norm() < 0.05,
+                "{path:?} jumps at i = {i}"
+            );
+            prev = t;
+        }
+    }
+}
+
+#[test]
+fn closed_paths_wrap() {
+    let c = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
+    let l = c.length();
+    assert!((c.point(0.3 * l) - c.point(1.3 * l)).norm() < 1e-12);
+    assert!((c.point(-0.2 * l) - c.point(0.8 * l)).norm() < 1e-12);
+    assert!((c.wrap(-1e-18) - 0.0).abs() < l);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn nearest_is_no_farther_than_any_sample(
+        which in 0usize..5,
+        x in -0.1f64..0.15, y in -0.1f64..0.1, z in -0.05f64..0.08,
+    ) {
+        let path = &shapes()[which];
+        let q = Point::new(x, y, z);
+        let p = path.nearest(&q);
+        let brute = brute_nearest(path, &q, 20_000);
+        prop_assert!(p.distance <= brute + 1e-9, "{:?}: {} > brute {}", path, p.distance, brute);
+        // And it is a real point of the path at the reported arclength.
+        prop_assert!((path.point(p.s) - p.point).norm() < 1e-9);
+        prop_assert!(((q - p.point).norm() - p.distance).abs() < 1e-12);
+    }
+
+    #[test]
+    fn window_covering_the_whole_path_agrees_with_global(
+        which in 0usize..5,
+        x in -0.1f64..0.15, y in -0.1f64..0.1, z in -0.05f64..0.08,
+    ) {
+        let path = &shapes()[which];
+        let q = Point::new(x, y, z);
+        let l = path.length();
+        let w = path.nearest_in_range(&q, 0.0, l);
+        let g = path.nearest(&q);
+        prop_assert!((w.distance - g.distance).abs() < 1e-9);
+    }
+
+    #[test]
+    fn polyline_index_agrees_with_linear_scan(
+        seed in 0u64..1000,
+        x in -1.0f64..1.0, y in -1.0f64..1.0, z in -1.0f64..1.0,
+    ) {
+        let n = 500;
+        let pts: Vec<Point> = (0..n).map(|i| {
+            let t = i as f64 * 0.37 + seed as f64;
+            Point::new(t.sin() * 0.8, (1.3 * t).cos() * 0.7, (0.7 * t).sin() * 0.5)
+        }).collect();
+        // Random-ish curves can repeat points; skip those seeds.
+        if let Ok(poly) = Polyline::new(pts.clone(), false) {
+            let q = Point::new(x, y, z);
+            let scan = pts.windows(2).map(|w| {
+                let d = w[1] - w[0];
+                let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+                (q - (w[0] + d * t)).norm()
+            }).fold(f64::INFINITY, f64::min);
+            prop_assert!((poly.nearest(&q).distance - scan).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn polyline_rejects_degenerate_input() {
+    let a = Point::origin();
+    let b = Point::new(0.1, 0.0, 0.0);
+    assert!(Polyline::new(vec![a], false).is_err());
+    assert!(Polyline::new(vec![a, a], false).is_err());
+    let err = Polyline::new(vec![a, b, b, Point::new(0.2, 0.0, 0.0)], false).unwrap_err();
+    assert!(err.to_string().contains("vertices 1 and 2"), "{err}");
+    assert!(Polyline::new(vec![a, Point::new(f64::NAN, 0.0, 0.0)], false).is_err());
+    assert!(
+        Polyline::new(vec![a, b], true).is_err(),
+        "a closed polyline needs three points"
+    );
+    assert!(LineSegment::new(a, a).is_err());
+    assert!(Circle::new(a, -1.0, Vector::z()).is_err());
+    assert!(Circle::new(a, 1.0, Vector::zeros()).is_err());
+    assert!(Helix::new(a, Vector::z(), 0.01, 0.01, 0.0).is_err());
+}
+
+#[test]
+fn speed_profiles_evaluate_and_reject_negative_speeds() {
+    let c = SpeedProfile::constant(0.1).unwrap();
+    assert_eq!(c.at(123.0), 0.1);
+    assert!(SpeedProfile::constant(-0.1).is_err());
+    assert!(SpeedProfile::sinusoid(0.05, 0.06, 1.0, 0.0, 1.0).is_err());
+    let s = SpeedProfile::sinusoid(0.05, 0.02, 2.0, 0.0, 1.0).unwrap();
+    assert!((s.at(0.25) - 0.03).abs() < 1e-12 && (s.at(0.5) - 0.07).abs() < 1e-12);
+    let t = SpeedProfile::table(vec![0.0, 1.0, 2.0], vec![0.0, 0.2, 0.1]).unwrap();
+    assert!((t.at(0.5) - 0.1).abs() < 1e-12 && (t.at(1.5) - 0.15).abs() < 1e-12);
+    assert_eq!((t.at(-1.0), t.at(5.0)), (0.0, 0.1));
+    assert!(SpeedProfile::table(vec![0.0, 0.0], vec![0.1, 0.1]).is_err());
+    assert!(SpeedProfile::table(vec![0.0, 1.0], vec![0.1, -0.1]).is_err());
+}
+
+#[test]
+fn end_ramp_brings_desired_speed_to_zero_at_the_end_of_an_open_path() {
+    let line = LineSegment::new(Point::origin(), Point::new(1.0, 0.0, 0.0)).unwrap();
+    let field =
+        GuidanceField::new(line.into(), SpeedProfile::constant(0.2).unwrap(), 0.0, 0.1).unwrap();
+    let at = |x: f64| {
+        let q = Point::new(x, 0.0, 0.0);
+        field.evaluate(&q, &field.path().nearest(&q)).desired_speed
+    };
+    assert!((at(0.5) - 0.2).abs() < 1e-12);
+    assert!((at(0.95) - 0.1).abs() < 1e-12);
+    assert_eq!(at(1.0), 0.0);
+    assert_eq!(at(1.5), 0.0);
+}
