@@ -1,1 +1,81 @@
-fn main() {}
+//! One full servo tick: tracked projection + field + passive fixture + proxy update, on a
+//! circle and on a 1e5-vertex polyline.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use vguide_core::prelude::*;
+
+fn wavy_loop(n: usize) -> Polyline {
+    let vertices = (0..n)
+        .map(|i| {
+            let th = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 0.05 + 0.005 * (7.0 * th).sin();
+            Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
+        })
+        .collect();
+    Polyline::new(vertices, true).unwrap()
+}
+
+fn controller(path: Path) -> Controller {
+    let field = GuidanceField::new(path, SpeedProfile::constant(0.1).unwrap(), 50.0, 0.01).unwrap();
+    let fixture = Fixture::Passive(PassiveParams {
+        speed_guidance: true,
+        k_v: 1.0,
+        k_sv: 1.0,
+        k_tau: 0.25,
+        k_delta_min: 0.01,
+        k_delta_max: 10.0,
+    });
+    Controller::new(
+        field,
+        fixture,
+        Coupling::TABLE_I,
+        ForceLimit::new(3.3).unwrap(),
+        TrackingConfig::default(),
+        FieldAt::Master,
+    )
+    .unwrap()
+}
+
+fn bench_tick(c: &mut Criterion) {
+    let mut group = c.benchmark_group("tick_passive");
+    let cases: [(&str, Path); 2] = [
+        (
+            "circle",
+            Circle::new(Point::origin(), 0.05, Vector::z())
+                .unwrap()
+                .into(),
+        ),
+        ("polyline_1e5", wavy_loop(100_000).into()),
+    ];
+    for (name, path) in cases {
+        let mut ctl = controller(path.clone());
+        let l = path.length();
+        // The master moves along the path at 0.1 m/s, 1 mm off it: a new point every tick.
+        let samples: Vec<MasterSample> = (0..4096)
+            .map(|k| {
+                let s = (k as f64 * 1e-4) % l;
+                MasterSample {
+                    position: path.point(s) + Vector::new(0.0, 0.0, 0.001),
+                    velocity: path.tangent(s).into_inner() * 0.1,
+                }
+            })
+            .collect();
+        let mut k = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % samples.len();
+                black_box(ctl.tick(black_box(&samples[k]), 1e-3))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(50).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench_tick
+}
+criterion_main!(benches);

@@ -612,7 +612,7 @@ impl ScenarioConfig {
         if fixture.uses_proxy() {
             if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
                 warnings.push(format!(
-                    "coupling.stiffness = {} at sim.dt = {dt} s needs device damping above k_r·T/2 = {needed:.3} N·s/m to be passive (Colgate); device.damping is {}",
+                    "coupling.stiffness = {} N/m sampled at sim.dt = {dt} s is passive on its own only with device.damping above k_r·T/2 = {needed:.3} N·s/m (Colgate); device.damping is {}. The proxy's dissipation may still keep the loop stable: check the energy in the output.",
                     c.stiffness, d.damping
                 ));
             }
