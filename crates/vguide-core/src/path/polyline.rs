@@ -1,3 +1,5 @@
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use nalgebra::Unit;
 use parry3d_f64::math::Vector as ParryVector;
 use parry3d_f64::query::PointQueryWithLocation;
@@ -31,7 +33,6 @@ pub const MIN_SEGMENT_LENGTH_M: f64 = 1e-9;
 /// let q = p.nearest(&Point::new(1.2, 0.5, 0.0));
 /// assert!((q.s - 1.5).abs() < 1e-12);
 /// ```
-#[derive(Clone)]
 pub struct Polyline {
     vertices: Vec<Point>,
     closed: bool,
@@ -40,6 +41,24 @@ pub struct Polyline {
     segment_direction: Vec<Vector>,
     vertex_tangent: Vec<Vector>,
     index: ParryPolyline,
+    /// The segment the last arclength lookup landed in. Servo-rate queries move a little
+    /// each tick, so checking it (and its neighbours) first avoids a binary search over
+    /// the whole path; relaxed atomics keep the type `Sync` at no cost.
+    segment_hint: AtomicUsize,
+}
+
+impl Clone for Polyline {
+    fn clone(&self) -> Self {
+        Self {
+            vertices: self.vertices.clone(),
+            closed: self.closed,
+            cumulative_s: self.cumulative_s.clone(),
+            segment_direction: self.segment_direction.clone(),
+            vertex_tangent: self.vertex_tangent.clone(),
+            index: self.index.clone(),
+            segment_hint: AtomicUsize::new(self.segment_hint.load(Ordering::Relaxed)),
+        }
+    }
 }
 
 impl std::fmt::Debug for Polyline {
@@ -143,6 +162,7 @@ impl Polyline {
             segment_direction,
             vertex_tangent,
             index,
+            segment_hint: AtomicUsize::new(0),
         })
     }
 
@@ -159,8 +179,21 @@ impl Polyline {
     /// Index of the segment containing the (wrapped or clamped) arclength `s`.
     pub fn segment_at(&self, s: f64) -> usize {
         let s = self.wrap(s);
-        let i = self.cumulative_s.partition_point(|&c| c <= s);
-        i.saturating_sub(1).min(self.segment_count() - 1)
+        let last = self.segment_count() - 1;
+        let contains = |i: usize| {
+            (self.cumulative_s[i] <= s || i == 0) && (s < self.cumulative_s[i + 1] || i == last)
+        };
+        let hint = self.segment_hint.load(Ordering::Relaxed).min(last);
+        let near = [hint, hint.saturating_sub(1), (hint + 1).min(last)];
+        let i = match near.into_iter().find(|&i| contains(i)) {
+            Some(i) => i,
+            None => {
+                let i = self.cumulative_s.partition_point(|&c| c <= s);
+                i.saturating_sub(1).min(last)
+            }
+        };
+        self.segment_hint.store(i, Ordering::Relaxed);
+        i
     }
 
     /// Arclength of vertex `k` in unwrapped coordinates: on a closed polyline `k` may be
@@ -241,24 +274,32 @@ impl Curve for Polyline {
         } else {
             (s_lo.max(0.0), s_hi.min(self.length()).max(s_lo.max(0.0)))
         };
-        let m = self.segment_count() as isize;
+        let m = self.segment_count();
         let lap = if self.closed {
             (lo / self.length()).floor()
         } else {
             0.0
         };
-        let mut k = self.segment_at(lo - lap * self.length()) as isize + lap as isize * m;
+        let lap_offset = lap * self.length();
+        // Walk the segments from the one holding `lo`, keeping the unwrapped start `s0`.
+        let mut i = self.segment_at(lo - lap_offset);
+        let mut s0 = self.cumulative_s[i] + lap_offset;
         let mut best = (f64::INFINITY, lo, Point::origin());
         loop {
-            let s0 = self.vertex_s(k);
-            let i = k.rem_euclid(m) as usize;
             let (s, p) = self.project_on_segment(x, i, s0, lo, hi);
             let d2 = (x - p).norm_squared();
             if d2 < best.0 {
                 best = (d2, s, p);
             }
-            k += 1;
-            if self.vertex_s(k) >= hi || (!self.closed && k >= m) {
+            s0 += self.cumulative_s[i + 1] - self.cumulative_s[i];
+            i += 1;
+            if i == m {
+                if !self.closed {
+                    break;
+                }
+                i = 0;
+            }
+            if s0 >= hi {
                 break;
             }
         }
