@@ -1,0 +1,116 @@
+//! The simulated device's dynamics and the scripted hand inputs, against closed forms.
+
+use nalgebra::Unit;
+use vguide_core::prelude::*;
+use vguide_sim::device::{DeviceParams, SimDevice, exact_linear_step};
+use vguide_sim::input::HandInput;
+
+#[test]
+fn exact_step_matches_the_closed_form_and_its_undamped_limit() {
+    let (m, b, h) = (0.2, 0.7, 0.013);
+    let v0 = Vector::new(0.1, -0.2, 0.05);
+    let f = Vector::new(0.3, 0.1, -0.4);
+    let (dx, v) = exact_linear_step(m, b, &v0, &f, h);
+    // m v̇ = f − b v: v(t) = f/b + (v0 − f/b) e^{−bt/m}; x by integrating that.
+    let tau = m / b;
+    let v_inf = f / b;
+    let v_ref = v_inf + (v0 - v_inf) * (-h / tau).exp();
+    let x_ref = v_inf * h + (v0 - v_inf) * tau * (1.0 - (-h / tau).exp());
+    assert!((v - v_ref).norm() < 1e-14 && (dx - x_ref).norm() < 1e-14);
+    // b → 0 gives constant acceleration.
+    let (dx0, v0b) = exact_linear_step(m, 0.0, &v0, &f, h);
+    assert!((v0b - (v0 + f * (h / m))).norm() < 1e-15);
+    assert!((dx0 - (v0 * h + f * (h * h / (2.0 * m)))).norm() < 1e-15);
+    // And the series branch joins the exponential one smoothly.
+    let (dx_small, _) = exact_linear_step(m, 1e-9, &v0, &f, h);
+    assert!((dx_small - dx0).norm() < 1e-12);
+}
+
+#[test]
+fn coulomb_friction_holds_below_its_level_and_subtracts_above_it() {
+    let params = DeviceParams {
+        mass: 0.1,
+        damping: 0.5,
+        coulomb_friction: 0.2,
+    };
+    let mut stuck = SimDevice::new(params, Point::origin(), Vector::zeros()).unwrap();
+    for _ in 0..1000 {
+        stuck.step(&Vector::new(0.15, 0.0, 0.0), 1e-3, 4);
+    }
+    assert_eq!(stuck.velocity(), Vector::zeros());
+    assert_eq!(stuck.position(), Point::origin());
+
+    let mut sliding = SimDevice::new(params, Point::origin(), Vector::zeros()).unwrap();
+    for _ in 0..5000 {
+        sliding.step(&Vector::new(0.0, 0.45, 0.0), 1e-3, 4);
+    }
+    // Steady: 0 = F − μ − b v.
+    assert!(
+        (sliding.velocity().y - (0.45 - 0.2) / 0.5).abs() < 1e-6,
+        "{}",
+        sliding.velocity().y
+    );
+}
+
+#[test]
+fn coulomb_friction_stops_a_coasting_device_without_reversing_it() {
+    let params = DeviceParams {
+        mass: 0.1,
+        damping: 0.0,
+        coulomb_friction: 0.1,
+    };
+    let mut d = SimDevice::new(params, Point::origin(), Vector::new(0.05, 0.0, 0.0)).unwrap();
+    let mut min_v = f64::INFINITY;
+    for _ in 0..200 {
+        d.step(&Vector::zeros(), 1e-3, 4);
+        min_v = min_v.min(d.velocity().x);
+    }
+    // Deceleration μ/m = 1 m/s² stops 0.05 m/s in 50 ms after 1.25 mm.
+    assert_eq!(d.velocity(), Vector::zeros());
+    assert!(min_v >= 0.0);
+    assert!(
+        (d.position().x - 0.00125).abs() < 2e-5,
+        "{}",
+        d.position().x
+    );
+}
+
+#[test]
+fn scripted_inputs_take_their_documented_values() {
+    let line: Path = LineSegment::new(Point::origin(), Point::new(1.0, 0.0, 0.0))
+        .unwrap()
+        .into();
+    let x = Point::new(0.5, 0.01, 0.0);
+    let dir = Unit::new_normalize(Vector::new(0.0, 3.0, 4.0));
+    let mut step = HandInput::Step {
+        magnitude: 2.0,
+        direction: dir,
+        start: 0.1,
+    };
+    assert_eq!(step.force(0.05, &x, &line), Vector::zeros());
+    assert!((step.force(0.1, &x, &line) - Vector::new(0.0, 1.2, 1.6)).norm() < 1e-12);
+    let mut ramp = HandInput::Ramp {
+        magnitude: 1.0,
+        direction: dir,
+        start: 1.0,
+        duration: 2.0,
+    };
+    assert!((ramp.force(2.0, &x, &line).norm() - 0.5).abs() < 1e-12);
+    assert!((ramp.force(9.0, &x, &line).norm() - 1.0).abs() < 1e-12);
+    let mut sine = HandInput::Sinusoid {
+        magnitude: 0.3,
+        direction: dir,
+        start: 0.0,
+        frequency: 2.0,
+        phase: 0.0,
+    };
+    assert!((sine.force(0.125, &x, &line).dot(&dir) - 0.3).abs() < 1e-12);
+    let mut table = HandInput::Table {
+        t: vec![0.0, 1.0],
+        f: vec![Vector::zeros(), Vector::new(1.0, 2.0, 0.0)],
+    };
+    assert!((table.force(0.25, &x, &line) - Vector::new(0.25, 0.5, 0.0)).norm() < 1e-12);
+    assert_eq!(table.force(5.0, &x, &line), Vector::new(1.0, 2.0, 0.0));
+    let mut tangent = HandInput::tangent(0.4, 0.0, TrackingConfig::default()).unwrap();
+    assert!((tangent.force(0.0, &x, &line) - Vector::new(0.4, 0.0, 0.0)).norm() < 1e-12);
+}
