@@ -6,6 +6,7 @@ use crate::field::{FieldSample, GuidanceField};
 use crate::fixture::{Coupling, Fixture};
 use crate::limits::{Fault, ForceLimit, all_finite};
 use crate::path::{Point, Vector};
+use crate::pause::PauseClock;
 use crate::tracking::{Tracker, TrackingConfig};
 
 /// Where the guidance field is evaluated.
@@ -65,6 +66,7 @@ pub struct Controller {
     limit: ForceLimit,
     field_at: FieldAt,
     tracker: Tracker,
+    pause_clock: PauseClock,
     proxy: Option<(Point, Vector)>,
     fault: Option<Fault>,
 }
@@ -88,6 +90,7 @@ impl Controller {
             limit,
             field_at,
             tracker: Tracker::new(tracking)?,
+            pause_clock: PauseClock::default(),
             proxy: None,
             fault: None,
         })
@@ -113,6 +116,11 @@ impl Controller {
     pub fn tracker(&self) -> &Tracker {
         &self.tracker
     }
+    /// True while a demonstrated pause's dwell holds `v_d` at zero.
+    pub fn in_pause(&self) -> bool {
+        self.pause_clock.in_dwell()
+    }
+
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<Fault> {
         self.fault
@@ -150,6 +158,7 @@ impl Controller {
         self.fault = None;
         self.proxy = None;
         self.tracker.reset();
+        self.pause_clock.reset();
     }
 
     fn latch(&mut self, fault: Fault, master: &MasterSample) -> TickOutput {
@@ -180,7 +189,7 @@ impl Controller {
             correction: nearest - x,
             direction: tangent,
             desired_speed: 0.0,
-            end_factor: self.field.end_factor(s),
+            push_factor: self.field.end_factor(s),
         }
     }
 
@@ -218,7 +227,17 @@ impl Controller {
             FieldAt::Proxy => master.position,
         };
         let projection = self.tracker.update(self.field.path(), &x_field);
-        let field = self.field.evaluate(&x_field, &projection);
+        let mut field = self.field.evaluate(&x_field, &projection);
+        let path = self.field.path();
+        let pause_factor = self.pause_clock.update(
+            self.field.pauses(),
+            field.s,
+            dt_s,
+            crate::path::Curve::length(path),
+            crate::path::Curve::is_closed(path),
+        );
+        field.desired_speed *= pause_factor;
+        field.push_factor *= pause_factor;
 
         let (raw_force, proxy_position, proxy_velocity) =
             if let Some(force) = self.fixture.direct_force(&field, &master.velocity) {

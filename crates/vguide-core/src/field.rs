@@ -5,6 +5,7 @@ use nalgebra::Unit;
 
 use crate::error::{CoreResult, non_negative};
 use crate::path::{Curve, Path, Point, Projection, Vector};
+use crate::pause::PauseSchedule;
 use crate::speed::SpeedProfile;
 
 /// Below this `|δ_r|` the preferred direction falls back to the tangent.
@@ -30,6 +31,7 @@ pub struct GuidanceField {
     speed: SpeedProfile,
     correction_gain_per_m: f64,
     end_ramp_m: f64,
+    pauses: PauseSchedule,
 }
 
 /// The field evaluated at one tool point.
@@ -45,11 +47,12 @@ pub struct FieldSample {
     pub correction: Vector,
     /// Preferred direction `δ_d = δ_r / |δ_r|`.
     pub direction: Unit<Vector>,
-    /// Desired speed `v_d = v(s*)` times the end factor, m/s.
+    /// Desired speed `v_d = v(s*)` times the push factor, m/s.
     pub desired_speed: f64,
-    /// 1 inside the path, falling linearly to 0 over the end ramp of an open path; fixtures
-    /// scale any push by it, so that nothing pushes past the end.
-    pub end_factor: f64,
+    /// 1 inside the path, falling linearly to 0 over the end ramp of an open path, and 0
+    /// during a demonstrated pause's dwell ([`crate::pause`]); fixtures scale any push by it,
+    /// so that nothing pushes past the end or through a pause.
+    pub push_factor: f64,
 }
 
 impl FieldSample {
@@ -75,7 +78,19 @@ impl GuidanceField {
             speed,
             correction_gain_per_m,
             end_ramp_m,
+            pauses: PauseSchedule::empty(),
         })
+    }
+
+    /// The same field with demonstrated pauses ([`crate::pause`]).
+    pub fn with_pauses(mut self, pauses: PauseSchedule) -> Self {
+        self.pauses = pauses;
+        self
+    }
+
+    /// The demonstrated pauses.
+    pub fn pauses(&self) -> &PauseSchedule {
+        &self.pauses
     }
 
     /// The path.
@@ -120,15 +135,15 @@ impl GuidanceField {
         } else {
             Unit::new_unchecked(raw / norm)
         };
-        let end_factor = self.end_factor(s);
+        let push_factor = self.end_factor(s);
         FieldSample {
             s,
             nearest: projection.point,
             tangent,
             correction,
             direction,
-            desired_speed: self.speed.at(s) * end_factor,
-            end_factor,
+            desired_speed: self.speed.at(s) * push_factor,
+            push_factor,
         }
     }
 }

@@ -211,7 +211,7 @@ impl Fixture {
             Fixture::Active(p) => Some(ProxyLaw {
                 parallel_gain: free,
                 perpendicular_gain: free,
-                parallel_bias: free * p.f_push * sample.end_factor,
+                parallel_bias: free * p.f_push * sample.push_factor,
             }),
             Fixture::Passive(p) => {
                 let k_delta = p.speed_gain(sample.desired_speed, last_proxy_speed);
@@ -235,7 +235,7 @@ impl Fixture {
                 Some((sample.desired_velocity() - master_velocity) * p.k_pf)
             }
             Fixture::Impedance(p) => {
-                Some(sample.direction.as_ref() * (p.f_push * sample.end_factor))
+                Some(sample.direction.as_ref() * (p.f_push * sample.push_factor))
             }
             _ => None,
         }

@@ -14,6 +14,7 @@ pub mod field;
 pub mod fixture;
 pub mod limits;
 pub mod path;
+pub mod pause;
 pub mod speed;
 pub mod tracking;
 
@@ -27,6 +28,7 @@ pub mod prelude {
     pub use crate::path::{
         Circle, Curve, Helix, LineSegment, Path, Point, Polyline, Projection, Vector,
     };
+    pub use crate::pause::{Pause, PauseSchedule};
     pub use crate::speed::SpeedProfile;
     pub use crate::tracking::{Tracker, TrackingConfig};
 }

@@ -4,31 +4,53 @@
 use crate::error::{CoreResult, positive};
 use crate::path::{Curve, Path, Point, Projection};
 
-/// How the tracked nearest point searches and when it gives up on the window.
+/// How the tracked nearest point searches, when it holds still, and when it gives up on
+/// the window.
+///
+/// Each tick the nearest point is searched in `[s* − window, s* + window]` (on a polyline
+/// also at most [`MAX_WINDOW_SEGMENTS`](crate::path::MAX_WINDOW_SEGMENTS) segments each
+/// side). If the minimum lies on the window's edge the window slides, up to four times, and
+/// then a global search takes over. `s*` moves backwards only when the nearest point lies
+/// more than `hysteresis_m` behind it, so tremor cannot make it jitter, and a global
+/// re-acquisition needs the windowed answer to stay worse for `reacquire_ticks` ticks: at a
+/// crossing of two branches the window keeps the current branch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingConfig {
-    /// Half-width of the arclength window searched around the previous `s*`, m. On a
-    /// polyline the window is further capped at
-    /// [`MAX_WINDOW_SEGMENTS`](crate::path::MAX_WINDOW_SEGMENTS) segments each side.
+    /// Half-width of the arclength window searched around the previous `s*`, m.
     pub window_m: f64,
-    /// When the windowed nearest point is farther than this, a global search is made and
-    /// taken if it is less than half as far, m.
+    /// How far behind the current `s*` the nearest point must be before `s*` moves back, m.
+    pub hysteresis_m: f64,
+    /// A global search is tried once the windowed nearest point is farther than this, m;
+    /// it is taken when it is less than half as far for `reacquire_ticks` ticks in a row.
     pub reacquire_distance_m: f64,
+    /// Consecutive ticks the global answer must be better before the tracker jumps to it.
+    pub reacquire_ticks: u32,
 }
 
 impl Default for TrackingConfig {
     fn default() -> Self {
         Self {
             window_m: 0.02,
+            hysteresis_m: 0.0005,
             reacquire_distance_m: 0.03,
+            reacquire_ticks: 20,
         }
     }
 }
 
 impl TrackingConfig {
-    /// Checks that both distances are finite and positive.
+    /// Checks the distances (window and re-acquisition distance `> 0`, hysteresis `>= 0`
+    /// and below the window).
     pub fn validate(&self) -> CoreResult<()> {
         positive("window_m", self.window_m)?;
+        crate::error::non_negative("hysteresis_m", self.hysteresis_m)?;
+        if self.hysteresis_m >= self.window_m {
+            return Err(crate::error::CoreError::OutOfRange {
+                name: "hysteresis_m",
+                value: self.hysteresis_m,
+                range: "smaller than window_m",
+            });
+        }
         positive("reacquire_distance_m", self.reacquire_distance_m)?;
         Ok(())
     }
@@ -43,6 +65,7 @@ pub struct Tracker {
     config: TrackingConfig,
     s: Option<f64>,
     reacquisitions: u64,
+    lost_ticks: u32,
 }
 
 impl Tracker {
@@ -53,6 +76,7 @@ impl Tracker {
             config,
             s: None,
             reacquisitions: 0,
+            lost_ticks: 0,
         })
     }
 
@@ -74,6 +98,7 @@ impl Tracker {
     /// Forgets the path; the next update acquires it globally.
     pub fn reset(&mut self) {
         self.s = None;
+        self.lost_ticks = 0;
     }
 
     /// Advances `s*` for the tool point `x` and returns the projection (with `s` wrapped
@@ -104,12 +129,37 @@ impl Tracker {
             }
             centre = p.s;
         }
-        if p.at_window_edge || p.distance > self.config.reacquire_distance_m {
+        if p.at_window_edge {
+            // Out of the window's reach even after sliding: the tool has truly left.
+            self.reacquisitions += 1;
+            self.lost_ticks = 0;
+            return path.nearest(x);
+        }
+        if p.distance > self.config.reacquire_distance_m {
             let global = path.nearest(x);
-            if p.at_window_edge || global.distance < 0.5 * p.distance {
-                self.reacquisitions += 1;
-                return global;
+            if global.distance < 0.5 * p.distance {
+                self.lost_ticks += 1;
+                if self.lost_ticks >= self.config.reacquire_ticks {
+                    self.reacquisitions += 1;
+                    self.lost_ticks = 0;
+                    return global;
+                }
+            } else {
+                self.lost_ticks = 0;
             }
+        } else {
+            self.lost_ticks = 0;
+        }
+        // The window's `s` is unwrapped around `s_prev`, so the difference is the step.
+        let back = s_prev - p.s;
+        if back > 0.0 && back <= self.config.hysteresis_m {
+            let point = path.point(s_prev);
+            return Projection {
+                s: s_prev,
+                point,
+                distance: (x - point).norm(),
+                at_window_edge: false,
+            };
         }
         p
     }

@@ -269,15 +269,21 @@ impl Default for FixtureConfig {
 pub struct TrackingTable {
     /// Window half-width, m. Default 0.02.
     pub window: f64,
+    /// How far behind `s*` the nearest point must be before `s*` moves back, m. Default 0.0005.
+    pub hysteresis: f64,
     /// Distance beyond which a global search is tried, m. Default 0.03.
     pub reacquire_distance: f64,
+    /// Ticks the global answer must stay better before the tracker jumps. Default 20.
+    pub reacquire_ticks: u32,
 }
 impl Default for TrackingTable {
     fn default() -> Self {
         let d = TrackingConfig::default();
         Self {
             window: d.window_m,
+            hysteresis: d.hysteresis_m,
             reacquire_distance: d.reacquire_distance_m,
+            reacquire_ticks: d.reacquire_ticks,
         }
     }
 }
@@ -590,11 +596,14 @@ impl ScenarioConfig {
         let fixture = self.build_fixture()?;
         let tracking = TrackingConfig {
             window_m: check_positive("tracking.window", self.tracking.window)?,
+            hysteresis_m: check_non_negative("tracking.hysteresis", self.tracking.hysteresis)?,
             reacquire_distance_m: check_positive(
                 "tracking.reacquire_distance",
                 self.tracking.reacquire_distance,
             )?,
+            reacquire_ticks: self.tracking.reacquire_ticks,
         };
+        tracking.validate().map_err(core("[tracking]"))?;
         let field_at = match f.field_at {
             FieldAtConfig::Master => FieldAt::Master,
             FieldAtConfig::Proxy => FieldAt::Proxy,
