@@ -1,0 +1,78 @@
+//! Errors of demonstration import, guide files and synthesis.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// What went wrong, with the file and line where there is one.
+#[derive(Debug, Error)]
+pub enum DemoError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A line of a demonstration CSV is bad.
+    #[error("{path}:{line}: {message}")]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// The demonstration as a whole is unusable.
+    #[error("{path}: {message}")]
+    Demonstration {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A guide file is malformed or of an unknown version.
+    #[error("guide {path}: {message}")]
+    Guide {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// An option is out of range.
+    #[error("{name} = {value}: must be {range}")]
+    Option {
+        /// The option (flag) name.
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// The valid range.
+        range: String,
+    },
+}
+
+pub(crate) fn check_positive(name: &'static str, v: f64) -> Result<f64, DemoError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(DemoError::Option {
+            name,
+            value: v.to_string(),
+            range: "finite and > 0".into(),
+        })
+    }
+}
+
+pub(crate) fn check_non_negative(name: &'static str, v: f64) -> Result<f64, DemoError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(DemoError::Option {
+            name,
+            value: v.to_string(),
+            range: "finite and >= 0".into(),
+        })
+    }
+}
