@@ -1,6 +1,7 @@
 //! `vguide`: haptic guidance of velocity. Simulate fixtures on a simulated device and
 //! reproduce the paper's results.
 
+mod demo;
 mod plot;
 mod reproduce;
 mod simulate;
@@ -23,6 +24,9 @@ enum Command {
     Simulate(simulate::Args),
     /// Regenerate the paper's section V (Figs. 2-3, zero-input response) from Table I.
     Reproduce(reproduce::Args),
+    /// Demonstrations: synthesise, import into a guide file, inspect.
+    #[command(subcommand)]
+    Demo(demo::Command),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +34,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Demo(command) => demo::run(&command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -26,8 +26,19 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Line colour.
     pub color: RGBColor,
-    /// Draw dashed (for references and analytic overlays).
-    pub dashed: bool,
+    /// How to draw it.
+    pub style: Style,
+}
+
+/// Line or marker style of a series.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// A solid line.
+    Solid,
+    /// A dashed line (references and analytic overlays).
+    Dashed,
+    /// Filled circles at the points, no line (events such as pauses).
+    Markers,
 }
 
 impl Series {
@@ -37,7 +48,7 @@ impl Series {
             label: label.into(),
             points,
             color,
-            dashed: false,
+            style: Style::Solid,
         }
     }
     /// A dashed curve.
@@ -46,7 +57,16 @@ impl Series {
             label: label.into(),
             points,
             color,
-            dashed: true,
+            style: Style::Dashed,
+        }
+    }
+    /// Markers only.
+    pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color,
+            style: Style::Markers,
         }
     }
 }
@@ -78,20 +98,31 @@ pub const RED: RGBColor = RGBColor(214, 39, 40);
 
 /// Draws `panels` stacked vertically into `path` (`.svg` gives SVG, anything else PNG).
 pub fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
+    draw_grid(path, panels, 1)
+}
+
+/// Draws `panels` in a grid of `columns` columns, row by row.
+pub fn draw_grid(path: &Path, panels: &[Panel], columns: usize) -> Result<()> {
     register_font();
-    let size = (1000, 360 * panels.len().max(1) as u32);
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns).max(1);
+    let size = if columns == 1 {
+        (1000, 360 * rows as u32)
+    } else {
+        (620 * columns as u32, 460 * rows as u32)
+    };
     let is_svg = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if is_svg {
         let root = SVGBackend::new(path, size).into_drawing_area();
-        draw_on(&root, panels)?;
+        draw_on(&root, panels, (rows, columns))?;
         root.present()
             .map_err(|e| anyhow!("{e}"))
             .with_context(|| format!("writing {}", path.display()))?;
     } else {
         let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw_on(&root, panels)?;
+        draw_on(&root, panels, (rows, columns))?;
         root.present()
             .map_err(|e| anyhow!("{e}"))
             .with_context(|| format!("writing {}", path.display()))?;
@@ -119,13 +150,17 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     ((x.0, x.1), (y.0 - pad, y.1 + pad))
 }
 
-fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<()>
+fn draw_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[Panel],
+    grid: (usize, usize),
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {e}");
     root.fill(&WHITE).map_err(err)?;
-    let areas = root.split_evenly((panels.len().max(1), 1));
+    let areas = root.split_evenly(grid);
     for (panel, area) in panels.iter().zip(areas.iter()) {
         let ((x0, x1), (y0, y1)) = bounds(panel);
         let mut chart = ChartBuilder::on(area)
@@ -150,14 +185,16 @@ where
                 .iter()
                 .copied()
                 .filter(|p| p.0.is_finite() && p.1.is_finite());
-            let anno = if s.dashed {
-                chart
+            let anno = match s.style {
+                Style::Dashed => chart
                     .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
-                    .map_err(err)?
-            } else {
-                chart
+                    .map_err(err)?,
+                Style::Solid => chart
                     .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(err)?
+                    .map_err(err)?,
+                Style::Markers => chart
+                    .draw_series(pts.map(|p| Circle::new(p, 6, color.filled())))
+                    .map_err(err)?,
             };
             anno.label(s.label.as_str()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))

@@ -376,6 +376,16 @@ pub fn build_guide(demo: &Demonstration, options: &ImportOptions) -> Result<Guid
         cum.push(last + distance(&w[0], &w[1]));
     }
     let total = *cum.last().unwrap_or(&0.0);
+    if path_points.len() < 2 || total < options.min_extent_m {
+        return Err(DemoError::Demonstration {
+            path: demo.source.clone(),
+            message: format!(
+                "nothing is left of the path once the still parts are removed ({:.3} mm): the demonstration never moves faster than --pause-speed = {} m/s for long",
+                total * 1e3,
+                options.pause_speed
+            ),
+        });
+    }
     let step = options.resample_step_m.min(total / 2.0);
     let count = (total / step).floor() as usize;
     let mut targets: Vec<f64> = (0..=count).map(|k| k as f64 * step).collect();

@@ -57,6 +57,33 @@ fn too_few_points_and_no_motion_are_rejected() {
 }
 
 #[test]
+fn a_motion_slower_than_the_pause_threshold_everywhere_is_an_error_not_a_panic() {
+    // 2 mm/s for 10 s: it moves 2 cm, but never above the 5 mm/s pause threshold.
+    let rows: String = (0..1000)
+        .map(|i| format!("{},{},0,0\n", i as f64 * 0.01, i as f64 * 2e-5))
+        .collect();
+    let demo = read(&format!("t,x,y,z\n{rows}"), Units::Metres).unwrap();
+    let e = build_guide(&demo, &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--pause-speed"), "{e}");
+    // With a lower threshold the same motion imports.
+    let guide = build_guide(
+        &demo,
+        &ImportOptions {
+            pause_speed: 0.001,
+            ..ImportOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (guide.length_m - 0.01998).abs() < 5e-4,
+        "{}",
+        guide.length_m
+    );
+}
+
+#[test]
 fn exact_duplicates_are_dropped_and_counted_and_extra_columns_ignored() {
     let rows: String = (0..200)
         .flat_map(|i| {

@@ -51,6 +51,9 @@ pub enum SimError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// A guide file could not be used.
+    #[error(transparent)]
+    Guide(#[from] vguide_demo::DemoError),
     /// A core object rejected its parameters.
     #[error("{context}: {source}")]
     Core {

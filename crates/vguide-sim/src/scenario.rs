@@ -94,6 +94,9 @@ pub enum PathKind {
     Helix,
     /// `file` (CSV of x,y,z in m), `closed`.
     Polyline,
+    /// `file` (a guide from `vguide demo import`): supplies the path, the speed profile
+    /// and the pauses; `[speed]` is then ignored.
+    Guide,
 }
 
 /// `[path]`.
@@ -122,6 +125,9 @@ pub struct PathConfig {
     pub closed: bool,
     /// Arclength over which `v_d` falls to 0 at the end of an open path, m. Default 0.01.
     pub end_ramp: f64,
+    /// Guides: the desired speed never falls below this fraction of the demonstration's
+    /// mean moving speed, so the slow-down into a pause cannot stall guidance. Default 0.2.
+    pub min_speed_fraction: f64,
 }
 impl Default for PathConfig {
     fn default() -> Self {
@@ -137,6 +143,7 @@ impl Default for PathConfig {
             file: None,
             closed: false,
             end_ramp: 0.01,
+            min_speed_fraction: 0.2,
         }
     }
 }
@@ -586,13 +593,20 @@ impl ScenarioConfig {
             coupling_damping: c.coupling_damping,
         };
 
-        let path = self.build_path()?;
-        let speed = self.build_speed(path.length())?;
+        let (path, speed, pauses) = match self.path.kind {
+            PathKind::Guide => self.load_guide()?,
+            _ => {
+                let path = self.build_path()?;
+                let speed = self.build_speed(path.length())?;
+                (path, speed, PauseSchedule::empty())
+            }
+        };
         let f = &self.fixture;
         check_non_negative("fixture.k_c", f.k_c)?;
         check_non_negative("path.end_ramp", self.path.end_ramp)?;
         let field = GuidanceField::new(path, speed, f.k_c, self.path.end_ramp)
-            .map_err(core("[fixture]"))?;
+            .map_err(core("[fixture]"))?
+            .with_pauses(pauses);
         let fixture = self.build_fixture()?;
         let tracking = TrackingConfig {
             window_m: check_positive("tracking.window", self.tracking.window)?,
@@ -645,6 +659,31 @@ impl ScenarioConfig {
         }
     }
 
+    fn load_guide(&self) -> Result<(Path, SpeedProfile, PauseSchedule), SimError> {
+        let file = self
+            .path
+            .file
+            .as_ref()
+            .ok_or_else(|| SimError::MissingKey {
+                key: "path.file".into(),
+                context: "path.kind = \"guide\"".into(),
+            })?;
+        let fraction = check_non_negative("path.min_speed_fraction", self.path.min_speed_fraction)?;
+        if fraction > 1.0 {
+            return Err(SimError::OutOfRange {
+                key: "path.min_speed_fraction".into(),
+                value: fraction.to_string(),
+                range: "in [0, 1]".into(),
+            });
+        }
+        let path = self.resolve(file);
+        let guide = vguide_demo::Guide::load(&path)?;
+        let (poly, speed, pauses) = guide
+            .to_field_parts(fraction)
+            .map_err(core("[path] guide"))?;
+        Ok((poly.into(), speed, pauses))
+    }
+
     fn build_path(&self) -> Result<Path, SimError> {
         let p = &self.path;
         let ctx = "[path]";
@@ -670,6 +709,7 @@ impl ScenarioConfig {
             )
             .map_err(core(ctx))?
             .into(),
+            PathKind::Guide => self.load_guide()?.0,
             PathKind::Polyline => {
                 let file = p.file.as_ref().ok_or_else(|| SimError::MissingKey {
                     key: "path.file".into(),

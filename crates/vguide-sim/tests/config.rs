@@ -148,3 +148,29 @@ fn malformed_polylines_are_rejected_with_file_and_line() {
     let missing = parse("[path]\nkind = \"polyline\"\nfile = \"/nonexistent/p.csv\"").unwrap_err();
     assert!(missing.contains("/nonexistent/p.csv"), "{missing}");
 }
+
+#[test]
+fn guide_paths_need_a_readable_current_guide() {
+    rejects("[path]\nkind = \"guide\"", &["path.file", "required"]);
+    rejects(
+        "[path]\nkind = \"guide\"\nfile = \"/nonexistent/g.json\"",
+        &["/nonexistent/g.json"],
+    );
+    let dir = std::env::temp_dir().join(format!("vguide-guide-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("old.json");
+    std::fs::write(&file, r#"{"format":"vguide-guide","version":99}"#).unwrap();
+    let toml = format!(
+        "[path]\nkind = \"guide\"\nfile = {:?}\n",
+        file.display().to_string()
+    );
+    let e = parse(&toml).unwrap_err();
+    assert!(e.contains("old.json"), "{e}");
+    std::fs::write(&file, "{ not json").unwrap();
+    let e = parse(&toml).unwrap_err();
+    assert!(e.contains("old.json") && e.contains("line 1"), "{e}");
+    rejects(
+        "[path]\nkind = \"guide\"\nfile = \"x.json\"\nmin_speed_fraction = 2.0",
+        &["path.min_speed_fraction", "[0, 1]"],
+    );
+}
