@@ -4,11 +4,18 @@
 //! `order` through the `2·half + 1` samples around it (the window is shifted inward at the
 //! ends, as Savitzky–Golay's end treatment does). On uniform samples this is exactly the
 //! Savitzky–Golay smoother; on jittered timestamps it uses the real times.
+//!
+//! Windows wider than [`MAX_FIT_POINTS`] samples (high-rate recordings) are fitted through
+//! an even subset of their samples, including the centre: the window's duration, and so the
+//! filter's cutoff, stays the same while the cost per sample stays bounded.
 
 use nalgebra::{Matrix4, SMatrix};
 
 /// Highest polynomial degree supported.
 pub const MAX_ORDER: usize = 3;
+
+/// Most samples one local fit uses.
+pub const MAX_FIT_POINTS: usize = 65;
 
 /// Window bounds `[lo, hi]` of `2·half + 1` samples around `i`, shifted inside `0..n`.
 fn window(i: usize, half: usize, n: usize) -> (usize, usize) {
@@ -37,7 +44,10 @@ pub fn smooth<const D: usize>(
         let scale = ((t[hi] - t[lo]) / 2.0).max(f64::EPSILON);
         let mut normal = Matrix4::<f64>::zeros();
         let mut rhs = SMatrix::<f64, 4, D>::zeros();
-        for j in lo..=hi {
+        // Stride through wide windows, anchored on i so the centre sample is always used.
+        let stride = (hi - lo).div_ceil(MAX_FIT_POINTS - 1).max(1);
+        let first = lo + (i - lo) % stride;
+        for j in (first..=hi).step_by(stride) {
             let tau = (t[j] - t[i]) / scale;
             let mut powers = [1.0; 4];
             for k in 1..=order {
@@ -116,6 +126,36 @@ mod tests {
             (v[100..1900].iter().map(|v| v[0] * v[0]).sum::<f64>() / 1800.0).sqrt()
         };
         rms(&out) / rms(&x)
+    }
+
+    #[test]
+    fn wide_windows_are_subsampled_but_keep_their_cutoff() {
+        // At 10 kHz a 0.2 s window holds 2001 samples; the fit strides through 65 of them.
+        let t: Vec<f64> = (0..20_000).map(|i| i as f64 * 1e-4).collect();
+        let gain = |f: f64| {
+            let x: Vec<[f64; 1]> = t
+                .iter()
+                .map(|&x| [(std::f64::consts::TAU * f * x).sin()])
+                .collect();
+            let out = smooth(&t, &x, half_window_for(&t, 0.2), 2);
+            let rms = |v: &[[f64; 1]]| {
+                (v[2000..18000].iter().map(|v| v[0] * v[0]).sum::<f64>() / 16000.0).sqrt()
+            };
+            rms(&out) / rms(&x)
+        };
+        assert!(
+            gain(1.0) > 0.98 && gain(10.0) < 0.3,
+            "{} {}",
+            gain(1.0),
+            gain(10.0)
+        );
+        let cubic: Vec<[f64; 1]> = t.iter().map(|&x| [x * x * x - x]).collect();
+        let out = smooth(&t, &cubic, 1000, 3);
+        assert!(
+            out.iter()
+                .zip(&cubic)
+                .all(|(a, b)| (a[0] - b[0]).abs() < 1e-9)
+        );
     }
 
     #[test]
