@@ -68,6 +68,10 @@ pub struct Controller {
     tracker: Tracker,
     pause_clock: PauseClock,
     proxy: Option<(Point, Vector)>,
+    /// `v̂_p`, the proxy speed the passive fixture's gain sees, m/s.
+    proxy_speed_estimate: f64,
+    /// Cutoff of the first-order low-pass on `v̂_p`, Hz (0: the raw last-tick speed).
+    speed_filter_hz: f64,
     fault: Option<Fault>,
 }
 
@@ -92,6 +96,8 @@ impl Controller {
             tracker: Tracker::new(tracking)?,
             pause_clock: PauseClock::default(),
             proxy: None,
+            proxy_speed_estimate: 0.0,
+            speed_filter_hz: 0.0,
             fault: None,
         })
     }
@@ -126,6 +132,15 @@ impl Controller {
         self.fault
     }
 
+    /// Low-pass filters the proxy speed `v̂_p` that the passive fixture's speed gain uses,
+    /// with a first-order filter of `cutoff_hz` (finite, `>= 0`; 0 uses the raw speed of the
+    /// last tick, as the paper does). With a steep `k_sv` the raw feedback can ring at the
+    /// servo rate; a cutoff of 10–30 Hz removes that.
+    pub fn set_speed_filter(&mut self, cutoff_hz: f64) -> CoreResult<()> {
+        self.speed_filter_hz = crate::error::non_negative("speed_filter_hz", cutoff_hz)?;
+        Ok(())
+    }
+
     /// Replaces the fixture after validating it (the proxy state is kept).
     pub fn set_fixture(&mut self, fixture: Fixture) -> CoreResult<()> {
         fixture.validate()?;
@@ -149,6 +164,7 @@ impl Controller {
             });
         }
         self.proxy = Some((position, velocity));
+        self.proxy_speed_estimate = velocity.norm();
         Ok(())
     }
 
@@ -157,6 +173,7 @@ impl Controller {
     pub fn reset(&mut self) {
         self.fault = None;
         self.proxy = None;
+        self.proxy_speed_estimate = 0.0;
         self.tracker.reset();
         self.pause_clock.reset();
     }
@@ -220,7 +237,7 @@ impl Controller {
         if dt_s <= 0.0 {
             return self.latch(Fault::InvalidPeriod, master);
         }
-        let (x_p, v_p) = *self.proxy.get_or_insert((master.position, Vector::zeros()));
+        let (x_p, _) = *self.proxy.get_or_insert((master.position, Vector::zeros()));
         let x_field = match self.field_at {
             FieldAt::Master => master.position,
             FieldAt::Proxy if self.fixture.uses_proxy() => x_p,
@@ -247,7 +264,12 @@ impl Controller {
                 let stretch = master.position - x_p;
                 let law = self
                     .fixture
-                    .proxy_law(&self.coupling, &field, &(stretch * k_r), v_p.norm())
+                    .proxy_law(
+                        &self.coupling,
+                        &field,
+                        &(stretch * k_r),
+                        self.proxy_speed_estimate,
+                    )
                     .unwrap_or(crate::fixture::ProxyLaw {
                         parallel_gain: 0.0,
                         perpendicular_gain: 0.0,
@@ -281,6 +303,13 @@ impl Controller {
             );
         }
         self.proxy = Some((proxy_position, proxy_velocity));
+        let speed = proxy_velocity.norm();
+        self.proxy_speed_estimate = if self.speed_filter_hz > 0.0 {
+            let alpha = 1.0 - (-std::f64::consts::TAU * self.speed_filter_hz * dt_s).exp();
+            self.proxy_speed_estimate + alpha * (speed - self.proxy_speed_estimate)
+        } else {
+            speed
+        };
         let (force, saturated) = self.limit.saturate(&raw_force);
         TickOutput {
             force,

@@ -251,6 +251,8 @@ pub struct FixtureConfig {
     pub k_delta_max: f64,
     /// `master` or `proxy`. Default `master`.
     pub field_at: FieldAtConfig,
+    /// Low-pass cutoff on the proxy speed the passive gain sees, Hz; 0 = off. Default 0.
+    pub speed_filter_hz: f64,
 }
 impl Default for FixtureConfig {
     fn default() -> Self {
@@ -266,6 +268,7 @@ impl Default for FixtureConfig {
             k_delta_min: 0.01,
             k_delta_max: 10.0,
             field_at: FieldAtConfig::Master,
+            speed_filter_hz: 0.0,
         }
     }
 }
@@ -622,7 +625,13 @@ impl ScenarioConfig {
             FieldAtConfig::Master => FieldAt::Master,
             FieldAtConfig::Proxy => FieldAt::Proxy,
         };
-        let controller = Controller::new(field, fixture, coupling, limit, tracking, field_at)
+        let mut controller = Controller::new(field, fixture, coupling, limit, tracking, field_at)
+            .map_err(core("[fixture]"))?;
+        controller
+            .set_speed_filter(check_non_negative(
+                "fixture.speed_filter_hz",
+                f.speed_filter_hz,
+            )?)
             .map_err(core("[fixture]"))?;
         let device = SimDevice::new(
             params,

@@ -265,3 +265,51 @@ fn passive_zero_input_comes_to_rest() {
         last.vp.norm()
     );
 }
+
+/// A steep `k_sv` makes the raw last-tick speed feedback ring at the servo rate; the
+/// low-pass on `v̂_p` removes the ringing and leaves the fixed point where it was.
+#[test]
+fn speed_filter_stops_steep_passive_gain_from_ringing_without_moving_its_fixed_point() {
+    let params = PassiveParams {
+        speed_guidance: true,
+        k_v: 1.0,
+        k_sv: 40.0,
+        k_tau: 0.25,
+        k_delta_min: 1e-3,
+        k_delta_max: 1e3,
+    };
+    let mut case = OneDof::table_i(Fixture::Passive(params));
+    case.dt = 1e-3;
+    case.duration = 4.0;
+    case.hand_force = 0.2;
+    case.desired_speed = 0.05;
+    let ripple_and_mean = |cutoff_hz: f64| {
+        let mut scenario = case.build();
+        scenario.controller.set_speed_filter(cutoff_hz).unwrap();
+        let v: Vec<f64> = scenario
+            .run_to_vec()
+            .iter()
+            .skip(3000)
+            .map(|r| r.vm.x)
+            .collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let ripple = v.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() / v.len() as f64;
+        (ripple, mean)
+    };
+    let (raw_ripple, _) = ripple_and_mean(0.0);
+    let (filtered_ripple, filtered_mean) = ripple_and_mean(20.0);
+    assert!(
+        raw_ripple > 1e-4,
+        "the raw feedback should ring here (ripple {raw_ripple:e} m/s per tick)"
+    );
+    assert!(
+        filtered_ripple < 0.01 * raw_ripple,
+        "filtered ripple {filtered_ripple:e} vs raw {raw_ripple:e}"
+    );
+    let expected =
+        vguide_sim::analytic::passive_steady_speed(&case.coupling, &params, 0.2, 0.05, 0.0);
+    assert!(
+        rel(filtered_mean, expected) < 0.005,
+        "{filtered_mean} vs fixed point {expected}"
+    );
+}
