@@ -2,8 +2,10 @@
 //! reproduce the paper's results.
 
 mod demo;
+mod log;
 mod plot;
 mod reproduce;
+mod run;
 mod simulate;
 
 use std::process::ExitCode;
@@ -24,9 +26,14 @@ enum Command {
     Simulate(simulate::Args),
     /// Regenerate the paper's section V (Figs. 2-3, zero-input response) from Table I.
     Reproduce(reproduce::Args),
+    /// Run a guided session in real time on a device (default: the simulated one), logged to MCAP.
+    Run(run::Args),
     /// Demonstrations: synthesise, import into a guide file, inspect.
     #[command(subcommand)]
     Demo(demo::Command),
+    /// Session logs: summary, CSV export.
+    #[command(subcommand)]
+    Log(log::Command),
 }
 
 fn main() -> ExitCode {
@@ -34,7 +41,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Run(args) => run::run(&args),
         Command::Demo(command) => demo::run(&command),
+        Command::Log(command) => log::run(&command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

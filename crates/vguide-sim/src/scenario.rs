@@ -385,6 +385,8 @@ pub struct ScenarioConfig {
     pub input: InputConfig,
     /// `[initial]`.
     pub initial: InitialConfig,
+    /// `[safety]`: read by `vguide run` (the supervisor's limits); ignored by `simulate`.
+    pub safety: toml::Table,
     /// Directory that relative file names are resolved against.
     #[serde(skip)]
     pub base_dir: PathBuf,

@@ -1,0 +1,94 @@
+//! Time sources: the monotonic clock with absolute-deadline sleeps for the servo loop, and a
+//! fake clock that makes loop logic deterministic in tests.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+/// A monotonic time source that can sleep until an absolute deadline.
+pub trait Clock: Send + Sync {
+    /// Time since an arbitrary fixed origin.
+    fn now(&self) -> Duration;
+    /// Blocks until `deadline` (absolute, same origin as [`now`](Clock::now)).
+    fn sleep_until(&self, deadline: Duration);
+}
+
+/// `CLOCK_MONOTONIC` with `clock_nanosleep(TIMER_ABSTIME)`, optionally finishing each wait
+/// with a short spin for lower jitter.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MonotonicClock {
+    /// Wake this much early and spin the rest of the way.
+    pub spin: Duration,
+}
+
+fn timespec(d: Duration) -> libc::timespec {
+    libc::timespec {
+        tv_sec: d.as_secs() as libc::time_t,
+        tv_nsec: d.subsec_nanos() as libc::c_long,
+    }
+}
+
+impl Clock for MonotonicClock {
+    fn now(&self) -> Duration {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
+        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+        Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+    }
+
+    fn sleep_until(&self, deadline: Duration) {
+        let wake = deadline.saturating_sub(self.spin);
+        let ts = timespec(wake);
+        loop {
+            // SAFETY: `ts` is a valid timespec; a null remainder is allowed with TIMER_ABSTIME.
+            let rc = unsafe {
+                libc::clock_nanosleep(
+                    libc::CLOCK_MONOTONIC,
+                    libc::TIMER_ABSTIME,
+                    &ts,
+                    std::ptr::null_mut(),
+                )
+            };
+            if rc != libc::EINTR {
+                break;
+            }
+        }
+        while self.now() < deadline {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// A clock that moves only when told to; `sleep_until` jumps straight to the deadline.
+#[derive(Debug, Clone, Default)]
+pub struct FakeClock {
+    nanos: Arc<AtomicU64>,
+}
+
+impl FakeClock {
+    /// A fake clock at zero.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Moves the clock forward.
+    pub fn advance(&self, by: Duration) {
+        self.nanos.fetch_add(by.as_nanos() as u64, Ordering::SeqCst);
+    }
+    /// Sets the time.
+    pub fn set(&self, to: Duration) {
+        self.nanos.store(to.as_nanos() as u64, Ordering::SeqCst);
+    }
+}
+
+impl Clock for FakeClock {
+    fn now(&self) -> Duration {
+        Duration::from_nanos(self.nanos.load(Ordering::SeqCst))
+    }
+    fn sleep_until(&self, deadline: Duration) {
+        self.nanos
+            .fetch_max(deadline.as_nanos() as u64, Ordering::SeqCst);
+    }
+}

@@ -1,0 +1,15 @@
+//! # vguide-device
+//!
+//! Haptic devices behind a small trait ([`device::HapticDevice`], errors with a
+//! [`kind`](device::DeviceError::kind)), the [safety supervisor](supervisor) that wraps any
+//! of them, the [real-time servo loop](servo) with its [statistics](stats), the [clocks](clock)
+//! (monotonic with absolute deadlines, and a fake one for tests), and the
+//! [simulated device](sim).
+
+pub mod clock;
+pub mod device;
+pub mod rt;
+pub mod servo;
+pub mod sim;
+pub mod stats;
+pub mod supervisor;

@@ -1,0 +1,398 @@
+//! The servo loop: read → controller → supervisor → command, at absolute deadlines, with
+//! per-tick statistics and a wait-free hand-off of every tick to the logger thread.
+//!
+//! The hot path (`ServoLoop::tick`) allocates nothing, takes no lock and makes no system
+//! call besides the device I/O; the sleep between ticks is `clock_nanosleep` with an
+//! absolute deadline. A late tick is caught up (the deadline stays on the grid) unless the
+//! loop falls more than `max_catch_up` behind, when it skips to the present and counts the
+//! skipped deadlines.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Duration;
+
+use vguide_core::controller::{Controller, MasterSample};
+use vguide_core::path::{Point, Vector};
+
+use crate::clock::Clock;
+use crate::device::{DeviceError, HapticDevice};
+use crate::stats::{Histogram, Percentiles};
+use crate::supervisor::{SafetyFault, Supervisor, SupervisorInput};
+
+/// One tick, as handed to the logger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord {
+    /// Seconds since the loop started.
+    pub t: f64,
+    /// Master position, m.
+    pub xm: Point,
+    /// Master velocity, m/s.
+    pub vm: Vector,
+    /// Proxy position, m.
+    pub xp: Point,
+    /// Proxy velocity, m/s.
+    pub vp: Vector,
+    /// Force sent to the device (after the supervisor), N.
+    pub fcm: Vector,
+    /// Force the controller asked for, N.
+    pub f_requested: Vector,
+    /// Hand force where known (NaN otherwise), N.
+    pub fh: Vector,
+    /// Tracked arclength, m.
+    pub s: f64,
+    /// Desired speed, m/s.
+    pub v_d: f64,
+    /// Time since the previous tick started, ns.
+    pub period_ns: u64,
+    /// Time this tick took, ns.
+    pub compute_ns: u64,
+}
+
+/// What the loop tells the logger.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LogEvent {
+    /// A tick.
+    Tick(TickRecord),
+    /// A fault latched.
+    Fault {
+        /// Seconds since start.
+        t: f64,
+        /// The fault.
+        fault: SafetyFault,
+    },
+    /// Safe engage finished: full force from now on.
+    Engaged {
+        /// Seconds since start.
+        t: f64,
+    },
+    /// A recoverable device error (the loop went on).
+    RecoverableError {
+        /// Seconds since start.
+        t: f64,
+    },
+}
+
+/// Loop settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopConfig {
+    /// Servo rate, Hz.
+    pub rate_hz: f64,
+    /// Ticks to run (`None`: until stopped).
+    pub ticks: Option<u64>,
+    /// Furthest the loop may fall behind before it skips ahead.
+    pub max_catch_up: Duration,
+    /// End the loop as soon as a fault latches (force is zero from that tick on anyway).
+    pub stop_on_fault: bool,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 1000.0,
+            ticks: None,
+            max_catch_up: Duration::from_millis(100),
+            stop_on_fault: true,
+        }
+    }
+}
+
+/// Live numbers another thread may read while the loop runs (atomics, no locks).
+#[derive(Debug, Default)]
+pub struct LiveStatus {
+    /// Ticks done.
+    pub ticks: AtomicU64,
+    /// Last period, ns.
+    pub last_period_ns: AtomicU64,
+    /// Last tracked arclength, µm.
+    pub s_um: AtomicU64,
+    /// Last commanded force magnitude, µN.
+    pub force_un: AtomicU64,
+    /// A fault has latched.
+    pub faulted: AtomicBool,
+}
+
+/// How a run ended and how it went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopReport {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Wall time from the first tick to the last, s.
+    pub elapsed_s: f64,
+    /// Ticks per second over the run.
+    pub achieved_rate_hz: f64,
+    /// Tick-to-tick periods.
+    pub period: Percentiles,
+    /// Compute time per tick.
+    pub compute: Percentiles,
+    /// Ticks whose compute time exceeded the period.
+    pub overruns: u64,
+    /// Wake-ups more than one period late.
+    pub late_wakeups: u64,
+    /// Deadlines skipped after falling too far behind.
+    pub skipped_deadlines: u64,
+    /// Log events dropped because the logger fell behind.
+    pub dropped_log_events: u64,
+    /// Recoverable device errors.
+    pub recoverable_errors: u64,
+    /// The latched fault, if any.
+    pub fault: Option<SafetyFault>,
+    /// Why the loop stopped.
+    pub stop_reason: &'static str,
+}
+
+/// The servo loop over any device and clock.
+pub struct ServoLoop<D: HapticDevice, C: Clock> {
+    /// The device (wrapped by the supervisor's decisions).
+    pub device: D,
+    /// The controller.
+    pub controller: Controller,
+    /// The safety supervisor.
+    pub supervisor: Supervisor,
+    clock: C,
+    config: LoopConfig,
+    log: Option<rtrb::Producer<LogEvent>>,
+    stop: Arc<AtomicBool>,
+    status: Arc<LiveStatus>,
+    period_hist: Histogram,
+    compute_hist: Histogram,
+    start: Duration,
+    last_tick: Option<Duration>,
+    last_position: Option<Point>,
+    velocity_estimate: Vector,
+    last_sample_time: Duration,
+    last_position_read: Point,
+    overruns: u64,
+    dropped: u64,
+    ticks: u64,
+}
+
+impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
+    /// A loop with no log, its own stop flag and status.
+    pub fn new(
+        device: D,
+        controller: Controller,
+        supervisor: Supervisor,
+        clock: C,
+        config: LoopConfig,
+    ) -> Self {
+        let start = clock.now();
+        Self {
+            device,
+            controller,
+            supervisor,
+            clock,
+            config,
+            log: None,
+            stop: Arc::new(AtomicBool::new(false)),
+            status: Arc::new(LiveStatus::default()),
+            period_hist: Histogram::new(),
+            compute_hist: Histogram::new(),
+            start,
+            last_tick: None,
+            last_position: None,
+            velocity_estimate: Vector::zeros(),
+            last_sample_time: start,
+            last_position_read: Point::origin(),
+            overruns: 0,
+            dropped: 0,
+            ticks: 0,
+        }
+    }
+
+    /// Hands every tick and event to a logger through this ring buffer.
+    pub fn with_log(mut self, producer: rtrb::Producer<LogEvent>) -> Self {
+        self.log = Some(producer);
+        self
+    }
+
+    /// A flag that ends the loop from any thread (signal handlers set it).
+    pub fn with_stop(mut self, stop: Arc<AtomicBool>) -> Self {
+        self.stop = stop;
+        self
+    }
+
+    /// Live numbers for a status display.
+    pub fn with_status(mut self, status: Arc<LiveStatus>) -> Self {
+        self.status = status;
+        self
+    }
+
+    fn emit(&mut self, event: LogEvent) {
+        if let Some(log) = self.log.as_mut() {
+            if log.push(event).is_err() {
+                self.dropped += 1;
+            }
+        }
+    }
+
+    fn device_error<E: DeviceError>(&mut self, error: &E, t: f64) {
+        if let Some(fault) = self.supervisor.device_error(error.kind()) {
+            self.emit(LogEvent::Fault { t, fault });
+        } else if error.kind() == crate::device::ErrorKind::Recoverable {
+            self.emit(LogEvent::RecoverableError { t });
+        }
+    }
+
+    /// One tick at the clock's present. Allocation-free.
+    pub fn tick(&mut self) -> TickRecord {
+        let now = self.clock.now();
+        let t = now.saturating_sub(self.start).as_secs_f64();
+        let period = self
+            .last_tick
+            .map_or(Duration::ZERO, |last| now.saturating_sub(last));
+        self.last_tick = Some(now);
+        let nominal = 1.0 / self.config.rate_hz;
+        let dt = if period.is_zero() {
+            nominal
+        } else {
+            period.as_secs_f64().min(0.1)
+        };
+
+        match self.device.read() {
+            Ok(sample) => {
+                let velocity = match sample.velocity {
+                    Some(v) => v,
+                    None => {
+                        // A filtered difference where the device gives no velocity.
+                        if let Some(prev) = self.last_position {
+                            let raw = (sample.position - prev) / dt;
+                            self.velocity_estimate += (raw - self.velocity_estimate) * 0.3;
+                        }
+                        self.velocity_estimate
+                    }
+                };
+                self.last_position = Some(sample.position);
+                self.last_position_read = sample.position;
+                self.velocity_estimate = velocity;
+                self.last_sample_time = sample.timestamp;
+            }
+            Err(e) => self.device_error(&e, t),
+        }
+        let master = MasterSample {
+            position: self.last_position_read,
+            velocity: self.velocity_estimate,
+        };
+        let out = self.controller.tick(&master, dt);
+        if out.fault.is_some() {
+            if let Some(fault) = self.supervisor.latch(SafetyFault::Controller) {
+                self.emit(LogEvent::Fault { t, fault });
+            }
+        }
+        let decision = self.supervisor.step(&SupervisorInput {
+            now,
+            sample_time: self.last_sample_time,
+            period,
+            velocity: master.velocity,
+            stretch_m: (master.position - out.proxy_position).norm(),
+            requested: out.force,
+        });
+        if let Some(fault) = decision.new_fault {
+            self.emit(LogEvent::Fault { t, fault });
+        }
+        if decision.engaged_now {
+            self.emit(LogEvent::Engaged { t });
+        }
+        if let Err(e) = self.device.command_force(decision.force) {
+            self.device_error(&e, t);
+        }
+        let compute = self.clock.now().saturating_sub(now);
+        let record = TickRecord {
+            t,
+            xm: master.position,
+            vm: master.velocity,
+            xp: out.proxy_position,
+            vp: out.proxy_velocity,
+            fcm: decision.force,
+            f_requested: out.force,
+            fh: self.device.hand_force().unwrap_or(Vector::repeat(f64::NAN)),
+            s: out.field.s,
+            v_d: out.field.desired_speed,
+            period_ns: period.as_nanos() as u64,
+            compute_ns: compute.as_nanos() as u64,
+        };
+        if !period.is_zero() {
+            self.period_hist.record(record.period_ns);
+        }
+        self.compute_hist.record(record.compute_ns);
+        if compute.as_secs_f64() > nominal {
+            self.overruns += 1;
+        }
+        self.ticks += 1;
+        self.emit(LogEvent::Tick(record));
+        self.status.ticks.store(self.ticks, Ordering::Relaxed);
+        self.status
+            .last_period_ns
+            .store(record.period_ns, Ordering::Relaxed);
+        self.status
+            .s_um
+            .store((record.s.max(0.0) * 1e6) as u64, Ordering::Relaxed);
+        self.status
+            .force_un
+            .store((record.fcm.norm() * 1e6) as u64, Ordering::Relaxed);
+        if self.supervisor.fault().is_some() {
+            self.status.faulted.store(true, Ordering::Relaxed);
+        }
+        record
+    }
+
+    /// Runs until the tick count is reached, a fault latches (with `stop_on_fault`) or
+    /// `stop` is set; then commands zero force and disables the device.
+    pub fn run(&mut self) -> LoopReport {
+        let period = Duration::from_secs_f64(1.0 / self.config.rate_hz);
+        if let Err(e) = self.device.enable() {
+            self.device_error(&e, 0.0);
+        }
+        self.start = self.clock.now();
+        let mut deadline = self.start;
+        let (mut late, mut skipped) = (0u64, 0u64);
+        let mut first_tick = None;
+        let mut last_tick_time = self.start;
+        let stop_reason = loop {
+            if self.config.ticks.is_some_and(|n| self.ticks >= n) {
+                break "duration reached";
+            }
+            if self.stop.load(Ordering::Relaxed) {
+                break "stopped";
+            }
+            if self.config.stop_on_fault && self.supervisor.fault().is_some() {
+                break "fault";
+            }
+            self.clock.sleep_until(deadline);
+            let wake = self.clock.now();
+            if wake > deadline + period {
+                late += 1;
+            }
+            first_tick.get_or_insert(wake);
+            last_tick_time = wake;
+            self.tick();
+            deadline += period;
+            let now = self.clock.now();
+            if now > deadline + self.config.max_catch_up {
+                let behind = now - deadline;
+                skipped += (behind.as_nanos() / period.as_nanos()) as u64;
+                deadline = now;
+            }
+        };
+        let _ = self.device.command_force(Vector::zeros());
+        let _ = self.device.disable();
+        let elapsed_s = first_tick.map_or(0.0, |f| last_tick_time.saturating_sub(f).as_secs_f64());
+        LoopReport {
+            ticks: self.ticks,
+            elapsed_s,
+            achieved_rate_hz: if elapsed_s > 0.0 {
+                (self.ticks.saturating_sub(1)) as f64 / elapsed_s
+            } else {
+                0.0
+            },
+            period: self.period_hist.percentiles(),
+            compute: self.compute_hist.percentiles(),
+            overruns: self.overruns,
+            late_wakeups: late,
+            skipped_deadlines: skipped,
+            dropped_log_events: self.dropped,
+            recoverable_errors: self.supervisor.recoverable_errors(),
+            fault: self.supervisor.fault(),
+            stop_reason,
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! The simulated device of `vguide-sim` behind the [`HapticDevice`] trait, stepped in real
+//! time: each read advances the dynamics to the clock's present with the last commanded
+//! force and the scripted hand held.
+
+use std::time::Duration;
+
+use thiserror::Error;
+use vguide_core::path::{Path, Point, Vector};
+use vguide_sim::device::SimDevice;
+use vguide_sim::input::HandInput;
+
+use crate::clock::Clock;
+use crate::device::{Capabilities, DeviceError, DeviceSample, ErrorKind, HapticDevice, Workspace};
+
+/// Errors of the simulated device (it has none of its own; this exists for the trait).
+#[derive(Debug, Error)]
+#[error("simulated device: {0}")]
+pub struct SimDeviceError(&'static str);
+
+impl DeviceError for SimDeviceError {
+    fn kind(&self) -> ErrorKind {
+        ErrorKind::Fatal
+    }
+}
+
+/// Longest integration sub-step, s.
+const SUBSTEP_S: f64 = 1e-4;
+
+/// A simulated master and hand, advanced by a clock.
+pub struct SimulatedDevice<C: Clock> {
+    device: SimDevice,
+    hand: HandInput,
+    path: Path,
+    clock: C,
+    start: Duration,
+    last: Duration,
+    force: Vector,
+    hand_force: Vector,
+    enabled: bool,
+    max_force_n: f64,
+}
+
+impl<C: Clock> SimulatedDevice<C> {
+    /// A simulated device; the hand input may follow `path` (the `tangent` input).
+    pub fn new(device: SimDevice, hand: HandInput, path: Path, clock: C, max_force_n: f64) -> Self {
+        let now = clock.now();
+        Self {
+            device,
+            hand,
+            path,
+            clock,
+            start: now,
+            last: now,
+            force: Vector::zeros(),
+            hand_force: Vector::zeros(),
+            enabled: false,
+            max_force_n,
+        }
+    }
+}
+
+impl<C: Clock> HapticDevice for SimulatedDevice<C> {
+    type Error = SimDeviceError;
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            model: "vguide simulated device".into(),
+            nominal_max_force_n: self.max_force_n,
+            continuous_max_force_n: self.max_force_n,
+            workspace: Workspace {
+                min: Point::new(-0.2, -0.2, -0.2),
+                max: Point::new(0.2, 0.2, 0.2),
+            },
+            nominal_rate_hz: 1000.0,
+        }
+    }
+
+    fn enable(&mut self) -> Result<(), Self::Error> {
+        self.enabled = true;
+        Ok(())
+    }
+
+    fn disable(&mut self) -> Result<(), Self::Error> {
+        self.enabled = false;
+        self.force = Vector::zeros();
+        Ok(())
+    }
+
+    fn read(&mut self) -> Result<DeviceSample, Self::Error> {
+        let now = self.clock.now();
+        let elapsed = now.saturating_sub(self.last).as_secs_f64();
+        if elapsed > 0.0 {
+            let t = self.last.saturating_sub(self.start).as_secs_f64();
+            self.hand_force = self.hand.force(t, &self.device.position(), &self.path);
+            let steps = (elapsed / SUBSTEP_S).ceil().max(1.0) as usize;
+            let applied = if self.enabled {
+                self.force
+            } else {
+                Vector::zeros()
+            };
+            self.device
+                .step(&(applied + self.hand_force), elapsed, steps);
+            self.last = now;
+        }
+        Ok(DeviceSample {
+            position: self.device.position(),
+            velocity: Some(self.device.velocity()),
+            buttons: 0,
+            timestamp: now,
+        })
+    }
+
+    fn command_force(&mut self, force_n: Vector) -> Result<(), Self::Error> {
+        self.force = force_n;
+        Ok(())
+    }
+
+    fn hand_force(&self) -> Option<Vector> {
+        Some(self.hand_force)
+    }
+}

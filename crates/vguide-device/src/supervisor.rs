@@ -1,0 +1,428 @@
+//! The safety supervisor: generic layers between any controller and any device. Every tick
+//! it takes the requested force and the device state and returns the force that may be
+//! sent. Faults command zero force at once, latch, and say why; only [`Supervisor::reset`]
+//! clears them, and force then comes back through the safe-engage ramp.
+
+use std::time::Duration;
+
+use thiserror::Error;
+use vguide_core::path::Vector;
+
+use crate::device::ErrorKind;
+
+/// Limits and timings, each with a sane default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyConfig {
+    /// Force saturation, N; the lower of this and the device's nominal maximum applies.
+    /// Default 3.3.
+    pub max_force_n: f64,
+    /// Largest change of force per second, N/s (an impulse limit). Default 1000 (1 N per
+    /// millisecond).
+    pub max_force_rate_n_per_s: f64,
+    /// Safe engage: the requested force must stay below this, N … Default 0.2.
+    pub engage_threshold_n: f64,
+    /// … for this many ticks in a row … Default 3.
+    pub engage_ticks: u32,
+    /// … before force ramps up from zero over this time, s. Default 0.5.
+    pub engage_ramp_s: f64,
+    /// Watchdog: a sample older than this trips it, ms. Default 30 (and at least two ticks).
+    pub watchdog_ms: f64,
+    /// Device speed above which force is cut, m/s. Default 1.0.
+    pub max_velocity_m_per_s: f64,
+    /// Proxy–master stretch above which force is cut, m. Default 0.03.
+    pub max_stretch_m: f64,
+    /// Timing fault when the mean period exceeds this multiple of the nominal one.
+    /// Default 2.
+    pub timing_factor: f64,
+    /// Ticks the mean period is taken over. Default 100.
+    pub timing_window_ticks: u32,
+}
+
+impl Default for SafetyConfig {
+    fn default() -> Self {
+        Self {
+            max_force_n: 3.3,
+            max_force_rate_n_per_s: 1000.0,
+            engage_threshold_n: 0.2,
+            engage_ticks: 3,
+            engage_ramp_s: 0.5,
+            watchdog_ms: 30.0,
+            max_velocity_m_per_s: 1.0,
+            max_stretch_m: 0.03,
+            timing_factor: 2.0,
+            timing_window_ticks: 100,
+        }
+    }
+}
+
+/// A safety configuration value out of range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("safety.{key} = {value}: must be {range}")]
+pub struct SafetyConfigError {
+    /// The key.
+    pub key: &'static str,
+    /// The value.
+    pub value: f64,
+    /// The valid range.
+    pub range: String,
+}
+
+impl SafetyConfig {
+    /// Checks every value for a loop running at `rate_hz`.
+    pub fn validate(&self, rate_hz: f64) -> Result<(), SafetyConfigError> {
+        let positive = |key, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(SafetyConfigError {
+                    key,
+                    value,
+                    range: "finite and > 0".into(),
+                })
+            }
+        };
+        positive("max_force", self.max_force_n)?;
+        positive("max_force_rate", self.max_force_rate_n_per_s)?;
+        positive("engage_threshold", self.engage_threshold_n)?;
+        if !(self.engage_ramp_s.is_finite() && self.engage_ramp_s >= 0.0) {
+            return Err(SafetyConfigError {
+                key: "engage_ramp",
+                value: self.engage_ramp_s,
+                range: "finite and >= 0".into(),
+            });
+        }
+        positive("max_velocity", self.max_velocity_m_per_s)?;
+        positive("max_stretch", self.max_stretch_m)?;
+        let two_ticks_ms = 2000.0 / rate_hz;
+        if !(self.watchdog_ms.is_finite() && self.watchdog_ms >= two_ticks_ms) {
+            return Err(SafetyConfigError {
+                key: "watchdog_ms",
+                value: self.watchdog_ms,
+                range: format!(">= two ticks ({two_ticks_ms} ms at {rate_hz} Hz)"),
+            });
+        }
+        if !(self.timing_factor.is_finite() && self.timing_factor > 1.0) {
+            return Err(SafetyConfigError {
+                key: "timing_factor",
+                value: self.timing_factor,
+                range: "> 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why force was cut. Latched until [`Supervisor::reset`].
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum SafetyFault {
+    /// The newest sample was too old.
+    #[error("watchdog: newest device sample is {age_ms:.1} ms old (limit {limit_ms} ms)")]
+    Watchdog {
+        /// Its age, ms.
+        age_ms: f64,
+        /// The limit, ms.
+        limit_ms: f64,
+    },
+    /// The device moved too fast.
+    #[error("velocity limit: device at {speed:.3} m/s (limit {limit} m/s)")]
+    Velocity {
+        /// Speed, m/s.
+        speed: f64,
+        /// Limit, m/s.
+        limit: f64,
+    },
+    /// The proxy ran too far from the device.
+    #[error("proxy stretch limit: {stretch_mm:.1} mm (limit {limit_mm:.1} mm)")]
+    Stretch {
+        /// Stretch, mm.
+        stretch_mm: f64,
+        /// Limit, mm.
+        limit_mm: f64,
+    },
+    /// The loop ran too slowly.
+    #[error(
+        "timing: mean period {mean_ms:.3} ms over the last ticks exceeds {factor}x nominal {nominal_ms:.3} ms"
+    )]
+    Timing {
+        /// Mean period, ms.
+        mean_ms: f64,
+        /// Nominal period, ms.
+        nominal_ms: f64,
+        /// Allowed factor.
+        factor: f64,
+    },
+    /// A NaN or infinity reached the supervisor.
+    #[error("non-finite {what}")]
+    NonFinite {
+        /// Which value.
+        what: &'static str,
+    },
+    /// The device reported a fatal error.
+    #[error("device error ({kind:?})")]
+    Device {
+        /// Its kind.
+        kind: ErrorKind,
+    },
+    /// The controller latched a fault of its own.
+    #[error("controller fault")]
+    Controller,
+    /// Stopped by a signal or a panic.
+    #[error("stopped: {why}")]
+    Stopped {
+        /// SIGINT, SIGTERM or panic.
+        why: &'static str,
+    },
+}
+
+/// What the supervisor is told each tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupervisorInput {
+    /// Now.
+    pub now: Duration,
+    /// Timestamp of the newest device sample.
+    pub sample_time: Duration,
+    /// Time since the previous tick (0 on the first).
+    pub period: Duration,
+    /// Device velocity, m/s.
+    pub velocity: Vector,
+    /// Proxy–master distance, m.
+    pub stretch_m: f64,
+    /// The force the controller asks for, N.
+    pub requested: Vector,
+}
+
+/// Safe-engage state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Engage {
+    /// Holding zero until the request has been small for enough ticks (count so far).
+    WaitingForLowForce(u32),
+    /// Ramping up; elapsed seconds.
+    Ramping(f64),
+    /// Full force.
+    Engaged,
+}
+
+/// What the supervisor decided this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupervisorOutput {
+    /// The force to send, N.
+    pub force: Vector,
+    /// A fault latched on this tick.
+    pub new_fault: Option<SafetyFault>,
+    /// The engage ramp finished on this tick.
+    pub engaged_now: bool,
+}
+
+/// The generic safety layers.
+#[derive(Debug, Clone)]
+pub struct Supervisor {
+    config: SafetyConfig,
+    nominal_period_s: f64,
+    force_limit_n: f64,
+    engage: Engage,
+    fault: Option<SafetyFault>,
+    last_force: Vector,
+    mean_period_s: f64,
+    ticks: u64,
+    recoverable_errors: u64,
+}
+
+impl Supervisor {
+    /// A supervisor for a loop at `rate_hz` on a device rated `device_max_force_n`.
+    pub fn new(
+        config: SafetyConfig,
+        rate_hz: f64,
+        device_max_force_n: f64,
+    ) -> Result<Self, SafetyConfigError> {
+        config.validate(rate_hz)?;
+        let force_limit_n = if device_max_force_n.is_finite() && device_max_force_n > 0.0 {
+            config.max_force_n.min(device_max_force_n)
+        } else {
+            config.max_force_n
+        };
+        Ok(Self {
+            config,
+            nominal_period_s: 1.0 / rate_hz,
+            force_limit_n,
+            engage: Engage::WaitingForLowForce(0),
+            fault: None,
+            last_force: Vector::zeros(),
+            mean_period_s: 1.0 / rate_hz,
+            ticks: 0,
+            recoverable_errors: 0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SafetyConfig {
+        &self.config
+    }
+    /// The force limit in force: the lower of the configured and the device's, N.
+    pub fn force_limit(&self) -> f64 {
+        self.force_limit_n
+    }
+    /// The latched fault.
+    pub fn fault(&self) -> Option<SafetyFault> {
+        self.fault
+    }
+    /// The engage state.
+    pub fn engage_state(&self) -> Engage {
+        self.engage
+    }
+    /// Recoverable device errors seen.
+    pub fn recoverable_errors(&self) -> u64 {
+        self.recoverable_errors
+    }
+
+    /// Latches `fault` (the first one stays) and zeroes the output.
+    pub fn latch(&mut self, fault: SafetyFault) -> Option<SafetyFault> {
+        self.last_force = Vector::zeros();
+        if self.fault.is_none() {
+            self.fault = Some(fault);
+            Some(fault)
+        } else {
+            None
+        }
+    }
+
+    /// A device error: recoverable ones are counted and the loop goes on; fatal ones latch.
+    /// Timeouts leave it to the watchdog. Returns a fault if one latched now.
+    pub fn device_error(&mut self, kind: ErrorKind) -> Option<SafetyFault> {
+        match kind {
+            ErrorKind::Recoverable => {
+                self.recoverable_errors += 1;
+                None
+            }
+            ErrorKind::Timeout => None,
+            _ => self.latch(SafetyFault::Device { kind }),
+        }
+    }
+
+    /// Clears a latched fault; force returns only through safe engage.
+    pub fn reset(&mut self) {
+        self.fault = None;
+        self.engage = Engage::WaitingForLowForce(0);
+        self.last_force = Vector::zeros();
+        self.mean_period_s = self.nominal_period_s;
+        self.ticks = 0;
+    }
+
+    /// One tick.
+    pub fn step(&mut self, input: &SupervisorInput) -> SupervisorOutput {
+        let zero = |new_fault| SupervisorOutput {
+            force: Vector::zeros(),
+            new_fault,
+            engaged_now: false,
+        };
+        if self.fault.is_some() {
+            self.last_force = Vector::zeros();
+            return zero(None);
+        }
+        let finite = |v: &Vector| v.iter().all(|c| c.is_finite());
+        if !finite(&input.requested) {
+            return zero(self.latch(SafetyFault::NonFinite {
+                what: "requested force",
+            }));
+        }
+        if !finite(&input.velocity) {
+            return zero(self.latch(SafetyFault::NonFinite {
+                what: "device velocity",
+            }));
+        }
+        if !input.stretch_m.is_finite() {
+            return zero(self.latch(SafetyFault::NonFinite {
+                what: "proxy stretch",
+            }));
+        }
+        let age_ms = input.now.saturating_sub(input.sample_time).as_secs_f64() * 1e3;
+        if age_ms > self.config.watchdog_ms {
+            return zero(self.latch(SafetyFault::Watchdog {
+                age_ms,
+                limit_ms: self.config.watchdog_ms,
+            }));
+        }
+        let speed = input.velocity.norm();
+        if speed > self.config.max_velocity_m_per_s {
+            return zero(self.latch(SafetyFault::Velocity {
+                speed,
+                limit: self.config.max_velocity_m_per_s,
+            }));
+        }
+        if input.stretch_m > self.config.max_stretch_m {
+            return zero(self.latch(SafetyFault::Stretch {
+                stretch_mm: input.stretch_m * 1e3,
+                limit_mm: self.config.max_stretch_m * 1e3,
+            }));
+        }
+        let period = input.period.as_secs_f64();
+        if self.ticks > 0 {
+            // Exponential mean over about `timing_window_ticks` periods.
+            let w = 1.0 / f64::from(self.config.timing_window_ticks.max(1));
+            self.mean_period_s += w * (period - self.mean_period_s);
+        }
+        self.ticks += 1;
+        let limit = self.config.timing_factor * self.nominal_period_s;
+        if self.ticks > u64::from(self.config.timing_window_ticks) && self.mean_period_s > limit {
+            return zero(self.latch(SafetyFault::Timing {
+                mean_ms: self.mean_period_s * 1e3,
+                nominal_ms: self.nominal_period_s * 1e3,
+                factor: self.config.timing_factor,
+            }));
+        }
+
+        // Saturate, keeping the direction.
+        let mut force = input.requested;
+        let n = force.norm();
+        if n > self.force_limit_n {
+            force *= self.force_limit_n / n;
+        }
+        // Safe engage.
+        let dt = if period > 0.0 {
+            period
+        } else {
+            self.nominal_period_s
+        };
+        let mut engaged_now = false;
+        let scale = match self.engage {
+            Engage::WaitingForLowForce(count) => {
+                let count = if n < self.config.engage_threshold_n {
+                    count + 1
+                } else {
+                    0
+                };
+                self.engage = if count >= self.config.engage_ticks {
+                    Engage::Ramping(0.0)
+                } else {
+                    Engage::WaitingForLowForce(count)
+                };
+                0.0
+            }
+            Engage::Ramping(elapsed) => {
+                let elapsed = elapsed + dt;
+                if elapsed >= self.config.engage_ramp_s {
+                    self.engage = Engage::Engaged;
+                    engaged_now = true;
+                    1.0
+                } else {
+                    self.engage = Engage::Ramping(elapsed);
+                    elapsed / self.config.engage_ramp_s
+                }
+            }
+            Engage::Engaged => 1.0,
+        };
+        force *= scale;
+        // Force-rate (impulse) limit.
+        let step = force - self.last_force;
+        let max_step = self.config.max_force_rate_n_per_s * dt;
+        let step_norm = step.norm();
+        if step_norm > max_step {
+            force = self.last_force + step * (max_step / step_norm);
+        }
+        self.last_force = force;
+        SupervisorOutput {
+            force,
+            new_fault: None,
+            engaged_now,
+        }
+    }
+}
