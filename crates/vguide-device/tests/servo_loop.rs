@@ -1,0 +1,316 @@
+//! The servo loop on a fake clock: its tick allocates nothing; a stop request, a device
+//! fault and a stale device each end in zero force and a disabled device.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use vguide_core::prelude::*;
+use vguide_device::clock::{Clock, FakeClock};
+use vguide_device::device::{
+    Capabilities, DeviceError, DeviceSample, ErrorKind, HapticDevice, Workspace,
+};
+use vguide_device::servo::{LogEvent, LoopConfig, ServoLoop};
+use vguide_device::sim::SimulatedDevice;
+use vguide_device::supervisor::{SafetyConfig, SafetyFault, Supervisor};
+use vguide_sim::device::{DeviceParams, SimDevice};
+use vguide_sim::input::HandInput;
+
+struct Counting;
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn controller() -> Controller {
+    let circle = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
+    let field = GuidanceField::new(
+        circle.into(),
+        SpeedProfile::constant(0.05).unwrap(),
+        50.0,
+        0.0,
+    )
+    .unwrap();
+    let fixture = Fixture::Passive(PassiveParams {
+        speed_guidance: true,
+        k_v: 1.0,
+        k_sv: 1.0,
+        k_tau: 0.25,
+        k_delta_min: 0.01,
+        k_delta_max: 10.0,
+    });
+    Controller::new(
+        field,
+        fixture,
+        Coupling::TABLE_I,
+        ForceLimit::new(3.3).unwrap(),
+        TrackingConfig::default(),
+        FieldAt::Master,
+    )
+    .unwrap()
+}
+
+fn sim_device(clock: FakeClock) -> SimulatedDevice<FakeClock> {
+    let device = SimDevice::new(
+        DeviceParams {
+            mass: 0.06,
+            damping: 0.0,
+            coulomb_friction: 0.0,
+        },
+        Point::new(0.05, 0.0, 0.0),
+        Vector::zeros(),
+    )
+    .unwrap();
+    let path: Path = Circle::new(Point::origin(), 0.05, Vector::z())
+        .unwrap()
+        .into();
+    let hand = HandInput::tangent(0.2, 0.0, TrackingConfig::default()).unwrap();
+    SimulatedDevice::new(device, hand, path, clock, 3.3)
+}
+
+#[test]
+fn a_servo_tick_allocates_nothing() {
+    let clock = FakeClock::new();
+    let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
+    let (producer, mut consumer) = rtrb::RingBuffer::new(1 << 14);
+    let mut servo = ServoLoop::new(
+        sim_device(clock.clone()),
+        controller(),
+        supervisor,
+        clock.clone(),
+        LoopConfig::default(),
+    )
+    .with_log(producer);
+    servo.device.enable().unwrap();
+    servo.tick();
+    let before = ALLOCATIONS.with(Cell::get);
+    for _ in 0..5000 {
+        clock.advance(Duration::from_millis(1));
+        servo.tick();
+        // Drain like the logger would (popping allocates nothing either).
+        while consumer.pop().is_ok() {}
+    }
+    assert_eq!(ALLOCATIONS.with(Cell::get) - before, 0);
+    assert_eq!(servo.supervisor.fault(), None);
+}
+
+#[test]
+fn the_loop_runs_its_tick_count_on_the_fake_clock_and_engages() {
+    let clock = FakeClock::new();
+    let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
+    let (producer, mut consumer) = rtrb::RingBuffer::new(1 << 14);
+    let config = LoopConfig {
+        ticks: Some(2000),
+        ..LoopConfig::default()
+    };
+    let mut servo = ServoLoop::new(
+        sim_device(clock.clone()),
+        controller(),
+        supervisor,
+        clock.clone(),
+        config,
+    )
+    .with_log(producer);
+    let report = servo.run();
+    assert_eq!(report.ticks, 2000);
+    assert!(
+        (report.achieved_rate_hz - 1000.0).abs() < 1e-6,
+        "{}",
+        report.achieved_rate_hz
+    );
+    assert_eq!(
+        (report.late_wakeups, report.skipped_deadlines, report.fault),
+        (0, 0, None)
+    );
+    let mut ticks = 0;
+    let mut engaged = false;
+    while let Ok(e) = consumer.pop() {
+        match e {
+            LogEvent::Tick(_) => ticks += 1,
+            LogEvent::Engaged { t } => {
+                engaged = true;
+                assert!(
+                    (t - 0.5).abs() < 0.01,
+                    "engage ends after the 0.5 s ramp, at {t}"
+                );
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(ticks, 2000);
+    assert!(engaged);
+}
+
+/// A test double: a device that records what it was told and fails on cue.
+#[derive(Default)]
+struct Scripted {
+    clock: FakeClock,
+    reads: u64,
+    last_force: Vector,
+    disabled: bool,
+    fail_at: Option<(u64, ErrorKind)>,
+    stale_after: Option<u64>,
+    stop_at: Option<(u64, Arc<AtomicBool>)>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("scripted {0:?}")]
+struct ScriptedError(ErrorKind);
+impl DeviceError for ScriptedError {
+    fn kind(&self) -> ErrorKind {
+        self.0
+    }
+}
+
+impl HapticDevice for Scripted {
+    type Error = ScriptedError;
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            model: "scripted".into(),
+            nominal_max_force_n: 3.3,
+            continuous_max_force_n: 1.0,
+            workspace: Workspace {
+                min: Point::new(-1.0, -1.0, -1.0),
+                max: Point::new(1.0, 1.0, 1.0),
+            },
+            nominal_rate_hz: 1000.0,
+        }
+    }
+    fn enable(&mut self) -> Result<(), ScriptedError> {
+        Ok(())
+    }
+    fn disable(&mut self) -> Result<(), ScriptedError> {
+        self.disabled = true;
+        Ok(())
+    }
+    fn read(&mut self) -> Result<DeviceSample, ScriptedError> {
+        self.reads += 1;
+        if let Some((n, flag)) = &self.stop_at {
+            if self.reads == *n {
+                flag.store(true, Ordering::SeqCst);
+            }
+        }
+        if let Some((n, kind)) = self.fail_at {
+            if self.reads >= n {
+                return Err(ScriptedError(kind));
+            }
+        }
+        let stale = self.stale_after.is_some_and(|n| self.reads > n);
+        let now = self.clock.now();
+        Ok(DeviceSample {
+            position: Point::new(0.05, 0.0, 0.0),
+            velocity: Some(Vector::zeros()),
+            buttons: 0,
+            timestamp: if stale {
+                Duration::from_millis(self.stale_after.unwrap_or(0))
+            } else {
+                now
+            },
+        })
+    }
+    fn command_force(&mut self, force_n: Vector) -> Result<(), ScriptedError> {
+        self.last_force = force_n;
+        Ok(())
+    }
+}
+
+fn run_scripted(
+    device: Scripted,
+    clock: FakeClock,
+    stop: Arc<AtomicBool>,
+) -> (vguide_device::servo::LoopReport, Scripted) {
+    let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
+    let config = LoopConfig {
+        ticks: Some(5000),
+        ..LoopConfig::default()
+    };
+    let mut servo = ServoLoop::new(device, controller(), supervisor, clock, config).with_stop(stop);
+    let report = servo.run();
+    (report, servo.device)
+}
+
+#[test]
+fn a_stop_request_ends_with_zero_force_and_the_device_disabled() {
+    let clock = FakeClock::new();
+    let stop = Arc::new(AtomicBool::new(false));
+    let device = Scripted {
+        clock: clock.clone(),
+        stop_at: Some((1500, stop.clone())),
+        ..Scripted::default()
+    };
+    let (report, device) = run_scripted(device, clock, stop);
+    assert_eq!(report.stop_reason, "stopped");
+    assert_eq!(report.ticks, 1500);
+    assert_eq!(device.last_force, Vector::zeros());
+    assert!(device.disabled);
+}
+
+#[test]
+fn a_fatal_device_error_mid_run_latches_and_stops_with_zero_force() {
+    let clock = FakeClock::new();
+    let device = Scripted {
+        clock: clock.clone(),
+        fail_at: Some((1200, ErrorKind::Fatal)),
+        ..Scripted::default()
+    };
+    let (report, device) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
+    assert_eq!(report.stop_reason, "fault");
+    assert!(matches!(
+        report.fault,
+        Some(SafetyFault::Device {
+            kind: ErrorKind::Fatal
+        })
+    ));
+    assert_eq!(report.ticks, 1200, "the faulting tick is the last");
+    assert_eq!(device.last_force, Vector::zeros());
+    assert!(device.disabled);
+}
+
+#[test]
+fn a_device_that_stops_updating_trips_the_watchdog() {
+    let clock = FakeClock::new();
+    let device = Scripted {
+        clock: clock.clone(),
+        stale_after: Some(1000),
+        ..Scripted::default()
+    };
+    let (report, device) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
+    assert!(
+        matches!(report.fault, Some(SafetyFault::Watchdog { .. })),
+        "{:?}",
+        report.fault
+    );
+    // Sample frozen at tick 1000 (t = 1.0 s): the watchdog trips 30 ms later.
+    assert!(
+        (1030..=1032).contains(&report.ticks),
+        "tripped at tick {}",
+        report.ticks
+    );
+    assert_eq!(device.last_force, Vector::zeros());
+}
+
+#[test]
+fn recoverable_device_errors_are_counted_and_the_loop_goes_on() {
+    let clock = FakeClock::new();
+    let device = Scripted {
+        clock: clock.clone(),
+        fail_at: Some((4990, ErrorKind::Recoverable)),
+        ..Scripted::default()
+    };
+    let (report, _) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
+    assert_eq!(report.stop_reason, "duration reached");
+    assert_eq!(report.recoverable_errors, 11);
+    assert!(report.fault.is_none());
+}

@@ -1,0 +1,269 @@
+//! Fault injection for every supervisor layer, on a fake time base: each fault gives zero
+//! (or limited) force within one tick and latches until an explicit reset, after which
+//! force returns only through safe engage.
+
+use std::time::Duration;
+
+use vguide_core::path::Vector;
+use vguide_device::device::ErrorKind;
+use vguide_device::supervisor::{Engage, SafetyConfig, SafetyFault, Supervisor, SupervisorInput};
+
+const RATE: f64 = 1000.0;
+const T: Duration = Duration::from_millis(1);
+
+/// A supervisor already engaged (full force), with its time base at `now`.
+fn engaged(config: SafetyConfig) -> (Supervisor, Duration) {
+    let mut s = Supervisor::new(config, RATE, 3.3).unwrap();
+    let mut now = Duration::ZERO;
+    for _ in 0..2000 {
+        now += T;
+        s.step(&input(now, Vector::zeros()));
+        if s.engage_state() == Engage::Engaged {
+            return (s, now);
+        }
+    }
+    panic!("never engaged");
+}
+
+fn input(now: Duration, requested: Vector) -> SupervisorInput {
+    SupervisorInput {
+        now,
+        sample_time: now,
+        period: T,
+        velocity: Vector::zeros(),
+        stretch_m: 0.0,
+        requested,
+    }
+}
+
+fn pushes_again(s: &mut Supervisor, now: &mut Duration) -> bool {
+    *now += T;
+    s.step(&input(*now, Vector::new(1.0, 0.0, 0.0)))
+        .force
+        .norm()
+        > 0.0
+}
+
+/// Common tail: the fault latched on this very tick, later ticks stay at zero, and a reset
+/// goes back through safe engage.
+fn check_latched(mut s: Supervisor, mut now: Duration, expect: fn(&SafetyFault) -> bool) {
+    let fault = s.fault().expect("a fault latched");
+    assert!(expect(&fault), "wrong fault: {fault}");
+    for _ in 0..50 {
+        assert!(
+            !pushes_again(&mut s, &mut now),
+            "force came back while latched"
+        );
+    }
+    assert_eq!(s.fault(), Some(fault), "the first fault stays latched");
+    s.reset();
+    assert_eq!(s.engage_state(), Engage::WaitingForLowForce(0));
+    // A large request right after reset is held at zero: engage needs small requests first.
+    assert!(!pushes_again(&mut s, &mut now));
+}
+
+fn cut_within_one_tick(s: &mut Supervisor, input: SupervisorInput) {
+    let out = s.step(&input);
+    assert_eq!(
+        out.force,
+        Vector::zeros(),
+        "force not zero on the faulting tick"
+    );
+    assert!(out.new_fault.is_some(), "the fault is reported on its tick");
+}
+
+#[test]
+fn saturation_uses_the_lower_limit_and_keeps_direction() {
+    let config = SafetyConfig {
+        max_force_n: 5.0,
+        max_force_rate_n_per_s: 1e9,
+        ..SafetyConfig::default()
+    };
+    let (mut s, now) = engaged(config);
+    assert_eq!(
+        s.force_limit(),
+        3.3,
+        "the device's 3.3 N is lower than the configured 5 N"
+    );
+    let out = s.step(&input(now + T, Vector::new(3.0, 4.0, 0.0) * 2.0));
+    assert!((out.force.norm() - 3.3).abs() < 1e-12);
+    assert!((out.force.normalize() - Vector::new(0.6, 0.8, 0.0)).norm() < 1e-12);
+    let lower = Supervisor::new(
+        SafetyConfig {
+            max_force_n: 1.0,
+            ..SafetyConfig::default()
+        },
+        RATE,
+        3.3,
+    )
+    .unwrap();
+    assert_eq!(lower.force_limit(), 1.0);
+}
+
+#[test]
+fn force_rate_is_limited_per_tick() {
+    let config = SafetyConfig {
+        max_force_rate_n_per_s: 200.0,
+        ..SafetyConfig::default()
+    };
+    let (mut s, mut now) = engaged(config);
+    let mut last = 0.0;
+    for _ in 0..20 {
+        now += T;
+        let f = s.step(&input(now, Vector::new(0.0, 0.0, 3.0))).force.z;
+        assert!(
+            f - last <= 0.2 + 1e-12,
+            "stepped {} N in one tick",
+            f - last
+        );
+        last = f;
+    }
+    assert!(
+        (last - 3.0).abs() < 1e-9,
+        "reaches the request after 15 ticks of 0.2 N"
+    );
+}
+
+#[test]
+fn safe_engage_waits_for_three_small_ticks_then_ramps() {
+    let config = SafetyConfig {
+        engage_ramp_s: 0.1,
+        max_force_rate_n_per_s: 1e9,
+        ..SafetyConfig::default()
+    };
+    let mut s = Supervisor::new(config, RATE, 3.3).unwrap();
+    let mut now = Duration::ZERO;
+    let mut step = |s: &mut Supervisor, f: f64| {
+        now += T;
+        s.step(&input(now, Vector::new(f, 0.0, 0.0))).force.x
+    };
+    // A large request is held at zero indefinitely.
+    for _ in 0..100 {
+        assert_eq!(step(&mut s, 1.0), 0.0);
+    }
+    // Two small ticks then a large one restart the count.
+    assert_eq!(
+        (step(&mut s, 0.1), step(&mut s, 0.1), step(&mut s, 1.0)),
+        (0.0, 0.0, 0.0)
+    );
+    assert_eq!(s.engage_state(), Engage::WaitingForLowForce(0));
+    // Three small ticks in a row start the ramp.
+    for _ in 0..3 {
+        assert_eq!(step(&mut s, 0.1), 0.0);
+    }
+    assert!(matches!(s.engage_state(), Engage::Ramping(_)));
+    // Over 0.1 s (100 ticks) a 1 N request ramps linearly to full force.
+    let ramp: Vec<f64> = (0..100).map(|_| step(&mut s, 1.0)).collect();
+    assert!((ramp[49] - 0.5).abs() < 0.011, "half way: {}", ramp[49]);
+    assert!(ramp.windows(2).all(|w| w[1] >= w[0]));
+    assert_eq!(s.engage_state(), Engage::Engaged);
+    assert_eq!(step(&mut s, 1.0), 1.0);
+}
+
+#[test]
+fn watchdog_cuts_force_when_the_sample_is_older_than_30_ms() {
+    let (mut s, now) = engaged(SafetyConfig::default());
+    let mut i = input(now + T, Vector::new(1.0, 0.0, 0.0));
+    i.sample_time = now + T - Duration::from_millis(29);
+    assert!(s.step(&i).force.norm() > 0.0, "29 ms old is still fresh");
+    i.now += T;
+    i.sample_time = i.now - Duration::from_micros(30_100);
+    cut_within_one_tick(&mut s, i);
+    check_latched(s, i.now, |f| matches!(f, SafetyFault::Watchdog { .. }));
+    let too_short = SafetyConfig {
+        watchdog_ms: 1.5,
+        ..SafetyConfig::default()
+    };
+    assert!(
+        too_short
+            .validate(RATE)
+            .unwrap_err()
+            .to_string()
+            .contains("two ticks")
+    );
+}
+
+#[test]
+fn velocity_limit_cuts_force() {
+    let (mut s, now) = engaged(SafetyConfig::default());
+    let mut i = input(now + T, Vector::new(1.0, 0.0, 0.0));
+    i.velocity = Vector::new(0.0, 1.01, 0.0);
+    cut_within_one_tick(&mut s, i);
+    check_latched(s, i.now, |f| matches!(f, SafetyFault::Velocity { .. }));
+}
+
+#[test]
+fn proxy_stretch_limit_cuts_force() {
+    let (mut s, now) = engaged(SafetyConfig::default());
+    let mut i = input(now + T, Vector::new(1.0, 0.0, 0.0));
+    i.stretch_m = 0.031;
+    cut_within_one_tick(&mut s, i);
+    check_latched(s, i.now, |f| matches!(f, SafetyFault::Stretch { .. }));
+}
+
+#[test]
+fn timing_fault_when_the_mean_period_exceeds_twice_nominal() {
+    let (mut s, mut now) = engaged(SafetyConfig::default());
+    // Occasional long periods (a 20 ms stall) do not trip it.
+    now += Duration::from_millis(20);
+    let mut i = input(now, Vector::new(1.0, 0.0, 0.0));
+    i.period = Duration::from_millis(20);
+    assert!(s.step(&i).force.norm() > 0.0);
+    // A loop running at 2.5 ms periods does, within the averaging window.
+    let mut tripped_at = None;
+    for k in 0..1000 {
+        now += Duration::from_micros(2500);
+        let mut i = input(now, Vector::new(1.0, 0.0, 0.0));
+        i.period = Duration::from_micros(2500);
+        let out = s.step(&i);
+        if out.new_fault.is_some() {
+            assert_eq!(out.force, Vector::zeros());
+            tripped_at = Some(k);
+            break;
+        }
+    }
+    assert!(tripped_at.is_some_and(|k| k < 200), "{tripped_at:?}");
+    check_latched(s, now, |f| matches!(f, SafetyFault::Timing { .. }));
+}
+
+#[test]
+fn non_finite_values_cut_force_and_latch() {
+    for which in 0..3 {
+        let (mut s, now) = engaged(SafetyConfig::default());
+        let mut i = input(now + T, Vector::new(1.0, 0.0, 0.0));
+        match which {
+            0 => i.requested = Vector::new(f64::NAN, 0.0, 0.0),
+            1 => i.velocity = Vector::new(0.0, f64::INFINITY, 0.0),
+            _ => i.stretch_m = f64::NAN,
+        }
+        cut_within_one_tick(&mut s, i);
+        check_latched(s, i.now, |f| matches!(f, SafetyFault::NonFinite { .. }));
+    }
+}
+
+#[test]
+fn recoverable_errors_warn_and_continue_fatal_ones_latch() {
+    let (mut s, mut now) = engaged(SafetyConfig::default());
+    assert_eq!(s.device_error(ErrorKind::Recoverable), None);
+    assert_eq!(s.device_error(ErrorKind::Timeout), None);
+    assert_eq!(s.recoverable_errors(), 1);
+    assert!(
+        pushes_again(&mut s, &mut now),
+        "force continues after a recoverable error"
+    );
+    let fault = s.device_error(ErrorKind::Fatal).expect("fatal latches");
+    assert!(matches!(
+        fault,
+        SafetyFault::Device {
+            kind: ErrorKind::Fatal
+        }
+    ));
+    let out = s.step(&input(now + T, Vector::new(1.0, 0.0, 0.0)));
+    assert_eq!(out.force, Vector::zeros());
+    check_latched(s, now + T, |f| matches!(f, SafetyFault::Device { .. }));
+    let (mut other, _) = engaged(SafetyConfig::default());
+    assert!(
+        other.device_error(ErrorKind::Other).is_some(),
+        "unknown kinds are treated as fatal"
+    );
+}
