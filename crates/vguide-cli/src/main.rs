@@ -1,6 +1,7 @@
 //! `vguide`: haptic guidance of velocity. Simulate fixtures on a simulated device and
 //! reproduce the paper's results.
 
+mod bench_loop;
 mod demo;
 mod log;
 mod plot;
@@ -34,6 +35,8 @@ enum Command {
     /// Session logs: summary, CSV export.
     #[command(subcommand)]
     Log(log::Command),
+    /// Time the servo loop against a bare clock_nanosleep loop in the same run.
+    BenchLoop(bench_loop::Args),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Demo(command) => demo::run(&command),
         Command::Log(command) => log::run(&command),
+        Command::BenchLoop(args) => bench_loop::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -212,6 +212,45 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
+/// The default session without output or signals, for `bench-loop`: returns the report.
+pub fn run_for_bench(rate: f64, seconds: f64, log: &Path) -> Result<LoopReport> {
+    let config = default_scenario();
+    let scenario = config.build()?;
+    let clock = MonotonicClock {
+        spin: Duration::from_micros(50),
+    };
+    let path = scenario.controller.field().path().clone();
+    let device = SimulatedDevice::new(
+        scenario.device,
+        scenario.input,
+        path,
+        clock,
+        config.device.max_force,
+    );
+    let supervisor =
+        Supervisor::new(SafetyConfig::default(), rate, 3.3).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (producer, consumer) = rtrb::RingBuffer::new(1 << 16);
+    let writer = vguide_log::spawn_writer(log, consumer, json!({"bench": true}))?;
+    let loop_config = LoopConfig {
+        rate_hz: rate,
+        ticks: Some((seconds * rate).round() as u64),
+        ..LoopConfig::default()
+    };
+    let controller = scenario.controller;
+    let report = std::thread::spawn(move || {
+        for w in vguide_device::rt::make_current_thread_realtime(80, None) {
+            eprintln!("{w}");
+        }
+        ServoLoop::new(device, controller, supervisor, clock, loop_config)
+            .with_log(producer)
+            .run()
+    })
+    .join()
+    .map_err(|_| anyhow::anyhow!("the servo thread panicked"))?;
+    writer.finish()?;
+    Ok(report)
+}
+
 #[allow(clippy::too_many_arguments)]
 fn session<D: HapticDevice + Send + 'static>(
     args: &Args,

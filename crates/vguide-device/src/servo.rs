@@ -124,6 +124,8 @@ pub struct LoopReport {
     pub period: Percentiles,
     /// Compute time per tick.
     pub compute: Percentiles,
+    /// `|period − nominal|` per tick.
+    pub period_error: Percentiles,
     /// Ticks whose compute time exceeded the period.
     pub overruns: u64,
     /// Wake-ups more than one period late.
@@ -155,6 +157,7 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     status: Arc<LiveStatus>,
     period_hist: Histogram,
     compute_hist: Histogram,
+    period_error_hist: Histogram,
     start: Duration,
     last_tick: Option<Duration>,
     last_position: Option<Point>,
@@ -187,6 +190,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             status: Arc::new(LiveStatus::default()),
             period_hist: Histogram::new(),
             compute_hist: Histogram::new(),
+            period_error_hist: Histogram::new(),
             start,
             last_tick: None,
             last_position: None,
@@ -312,6 +316,9 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         };
         if !period.is_zero() {
             self.period_hist.record(record.period_ns);
+            let nominal_ns = (nominal * 1e9) as u64;
+            self.period_error_hist
+                .record(record.period_ns.abs_diff(nominal_ns));
         }
         self.compute_hist.record(record.compute_ns);
         if compute.as_secs_f64() > nominal {
@@ -386,6 +393,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             },
             period: self.period_hist.percentiles(),
             compute: self.compute_hist.percentiles(),
+            period_error: self.period_error_hist.percentiles(),
             overruns: self.overruns,
             late_wakeups: late,
             skipped_deadlines: skipped,

@@ -1,0 +1,218 @@
+//! `vguide run` on the simulated device as a user runs it: rate, statistics, a log that the
+//! `mcap` Python package reads, SIGINT and SIGKILL.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+fn vguide() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vguide"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vguide-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The `mcap` Python package's view of a log.
+fn python_read(log: &Path) -> serde_json::Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_mcap.py");
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(log)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "the mcap Python package could not read {} (install it with `pip install mcap`, as .ci/run does): {}",
+        log.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn number_after(text: &str, key: &str) -> f64 {
+    let i = text
+        .find(key)
+        .unwrap_or_else(|| panic!("{key:?} not in output:\n{text}"))
+        + key.len();
+    text[i..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .trim_end_matches(',')
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn a_five_second_session_runs_at_1khz_and_logs_every_tick() {
+    let dir = scratch("five");
+    let log = dir.join("x.mcap");
+    let out: Output = vguide()
+        .args([
+            "run",
+            "--device",
+            "sim",
+            "--duration",
+            "5",
+            "--log",
+            log.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rate = number_after(&stdout, "achieved");
+    assert!(
+        (rate - 1000.0).abs() <= 5.0,
+        "achieved {rate} Hz, needs 1000 ± 0.5%"
+    );
+    for stat in [
+        "p50",
+        "p99",
+        "p99.9",
+        "max",
+        "overruns",
+        "late wake-ups",
+        "fault: none",
+    ] {
+        assert!(stdout.contains(stat), "statistics lack {stat:?}:\n{stdout}");
+    }
+    let read = python_read(&log);
+    assert_eq!(read["truncated"], false);
+    assert_eq!(
+        read["counts"]["/vguide/state"], 5000,
+        "rate × duration state messages: {read}"
+    );
+    assert_eq!(read["counts"]["/vguide/config"], 1);
+    assert!(read["counts"]["/vguide/timing"].as_u64().unwrap() >= 4);
+    let span_s =
+        (read["last_ns"].as_u64().unwrap() - read["first_ns"].as_u64().unwrap()) as f64 / 1e9;
+    assert!((span_s - 4.999).abs() < 0.01, "{span_s}");
+
+    // Our own reader agrees, and exports the simulate columns.
+    let summary = vguide()
+        .args(["log", "summary", log.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    let s: serde_json::Value = serde_json::from_slice(&summary.stdout).unwrap();
+    assert_eq!(s["state_messages"], 5000);
+    assert!(s["faults"].as_array().unwrap().is_empty());
+    let csv = dir.join("x.csv");
+    let export = vguide()
+        .args([
+            "log",
+            "export",
+            log.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(export.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("t,xm_x,xm_y,xm_z,vm_x,vm_y,vm_z,xp_x,xp_y,xp_z,vp_x,vp_y,vp_z,fcm_x,fcm_y,fcm_z,fh_x,fh_y,fh_z,s,v_d"));
+    assert_eq!(text.lines().count(), 5001);
+}
+
+fn start_long_run(log: &Path) -> std::process::Child {
+    vguide()
+        .args([
+            "run",
+            "--duration",
+            "30",
+            "--quiet",
+            "--log",
+            log.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn sigkill_mid_run_leaves_a_readable_log_missing_at_most_100_ms() {
+    let dir = scratch("kill");
+    let log = dir.join("k.mcap");
+    let mut child = start_long_run(&log);
+    std::thread::sleep(Duration::from_millis(2500));
+    let killed_at = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGKILL) };
+    child.wait().unwrap();
+    let read = python_read(&log);
+    assert_eq!(read["truncated"], true, "a killed run has no footer");
+    let states = read["counts"]["/vguide/state"].as_u64().unwrap();
+    assert!(states > 1000, "only {states} ticks survived");
+    let lost_ms = (killed_at as f64 - read["last_ns"].as_u64().unwrap() as f64) / 1e6;
+    assert!(
+        lost_ms <= 100.0,
+        "the log ends {lost_ms:.1} ms before the kill"
+    );
+    // Our summary reads it too, and says it was cut short.
+    let summary = vguide()
+        .args(["log", "summary", log.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    let s: serde_json::Value = serde_json::from_slice(&summary.stdout).unwrap();
+    assert_eq!(s["truncated"], true);
+    assert_eq!(s["state_messages"].as_u64().unwrap(), states);
+}
+
+#[test]
+fn sigint_stops_cleanly_with_zero_force_and_a_complete_log() {
+    let dir = scratch("int");
+    let log = dir.join("i.mcap");
+    let child = start_long_run(&log);
+    std::thread::sleep(Duration::from_millis(1500));
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "no fault, so exit 0: {stdout}");
+    assert!(stdout.contains("stopped: stopped"), "{stdout}");
+    let read = python_read(&log);
+    assert_eq!(
+        read["truncated"], false,
+        "the log was finished with its footer"
+    );
+    let states = read["counts"]["/vguide/state"].as_u64().unwrap();
+    assert!((1000..5000).contains(&states), "{states}");
+}
+
+#[test]
+fn bad_run_options_are_rejected() {
+    let out = vguide().args(["run", "--rate", "50000"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--rate 50000"));
+    let dir = scratch("bad");
+    let config = dir.join("s.toml");
+    std::fs::write(&config, "[safety]\nwatchdog_ms = 0.5\n").unwrap();
+    let out = vguide()
+        .args([
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--duration",
+            "0.1",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("watchdog_ms") && err.contains("two ticks"),
+        "{err}"
+    );
+}
