@@ -310,7 +310,7 @@ fn session<D: HapticDevice + Send + 'static>(
                 .with_log(producer)
                 .with_stop(loop_stop)
                 .with_status(loop_status);
-            (servo.run(), warnings)
+            (servo.run_guarded(), warnings)
         })?;
 
     let live = !args.quiet && std::io::stderr().is_terminal();

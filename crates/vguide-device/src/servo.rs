@@ -342,6 +342,41 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         record
     }
 
+    /// [`run`](Self::run), but a panic inside the loop (in the controller, the device
+    /// backend, anywhere) still ends with zero force and the device disabled: the panic is
+    /// caught, force is zeroed, and the report says `stop_reason: "panic"` with a
+    /// `Stopped` fault.
+    pub fn run_guarded(&mut self) -> LoopReport {
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.run()));
+        match outcome {
+            Ok(report) => report,
+            Err(_) => {
+                let _ = self.device.command_force(Vector::zeros());
+                let _ = self.device.disable();
+                let fault = SafetyFault::Stopped {
+                    why: "panic in the servo loop",
+                };
+                self.supervisor.latch(fault);
+                self.stop.store(true, Ordering::SeqCst);
+                LoopReport {
+                    ticks: self.ticks,
+                    elapsed_s: 0.0,
+                    achieved_rate_hz: 0.0,
+                    period: self.period_hist.percentiles(),
+                    compute: self.compute_hist.percentiles(),
+                    period_error: self.period_error_hist.percentiles(),
+                    overruns: self.overruns,
+                    late_wakeups: 0,
+                    skipped_deadlines: 0,
+                    dropped_log_events: self.dropped,
+                    recoverable_errors: self.supervisor.recoverable_errors(),
+                    fault: self.supervisor.fault(),
+                    stop_reason: "panic",
+                }
+            }
+        }
+    }
+
     /// Runs until the tick count is reached, a fault latches (with `stop_on_fault`) or
     /// `stop` is set; then commands zero force and disables the device.
     pub fn run(&mut self) -> LoopReport {

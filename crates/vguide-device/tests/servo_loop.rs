@@ -163,6 +163,7 @@ struct Scripted {
     fail_at: Option<(u64, ErrorKind)>,
     stale_after: Option<u64>,
     stop_at: Option<(u64, Arc<AtomicBool>)>,
+    panic_at: Option<u64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -197,6 +198,9 @@ impl HapticDevice for Scripted {
     }
     fn read(&mut self) -> Result<DeviceSample, ScriptedError> {
         self.reads += 1;
+        if self.panic_at == Some(self.reads) {
+            panic!("scripted panic in the device backend");
+        }
         if let Some((n, flag)) = &self.stop_at {
             if self.reads == *n {
                 flag.store(true, Ordering::SeqCst);
@@ -237,8 +241,23 @@ fn run_scripted(
         ..LoopConfig::default()
     };
     let mut servo = ServoLoop::new(device, controller(), supervisor, clock, config).with_stop(stop);
-    let report = servo.run();
+    let report = servo.run_guarded();
     (report, servo.device)
+}
+
+#[test]
+fn a_panic_inside_the_loop_still_ends_with_zero_force_and_the_device_disabled() {
+    let clock = FakeClock::new();
+    let device = Scripted {
+        clock: clock.clone(),
+        panic_at: Some(1700),
+        ..Scripted::default()
+    };
+    let (report, device) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
+    assert_eq!(report.stop_reason, "panic");
+    assert!(matches!(report.fault, Some(SafetyFault::Stopped { .. })));
+    assert_eq!(device.last_force, Vector::zeros());
+    assert!(device.disabled);
 }
 
 #[test]
