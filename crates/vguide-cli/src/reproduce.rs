@@ -77,16 +77,15 @@ struct Summary {
     zero_input: Vec<ZeroInputCase>,
 }
 
-fn table_i_passive() -> Fixture {
-    Fixture::Passive(PassiveParams {
-        speed_guidance: true,
-        k_v: 1.0,
-        k_sv: 1.0,
-        k_tau: 0.25,
-        k_delta_min: 1e-3,
-        k_delta_max: 1e3,
-    })
-}
+/// The passive fixture with Table I's `k_v = k_sv = 1`.
+const TABLE_I_PASSIVE: PassiveParams = PassiveParams {
+    speed_guidance: true,
+    k_v: 1.0,
+    k_sv: 1.0,
+    k_tau: 0.25,
+    k_delta_min: 1e-3,
+    k_delta_max: 1e3,
+};
 
 fn peak(points: &[(f64, f64)]) -> (f64, f64) {
     points.iter().fold(
@@ -202,11 +201,8 @@ pub fn run(args: &Args) -> Result<()> {
     let mut written = vec![path];
 
     // Fig. 3: passive fixture; the analytic overlay is the linearisation at the fixed point.
-    let fixture = table_i_passive();
-    let params = match fixture {
-        Fixture::Passive(p) => p,
-        _ => unreachable!("table_i_passive is passive"),
-    };
+    let params = TABLE_I_PASSIVE;
+    let fixture = Fixture::Passive(params);
     let v_ss = passive_steady_speed(&coupling, &params, STEP_N, 0.0, 0.0);
     let k_delta_ss = params.speed_gain(0.0, v_ss);
     let passive_sys = LinearProxySystem::passive_frozen(MASS, 0.0, &coupling, k_delta_ss);

@@ -184,51 +184,48 @@ pub fn run(args: &Args) -> Result<()> {
 
     match args.device {
         DeviceArg::Sim => {
-            let clock = MonotonicClock {
-                spin: Duration::from_micros(50),
-            };
-            let path = scenario.controller.field().path().clone();
-            let device = SimulatedDevice::new(
-                scenario.device,
-                scenario.input,
-                path,
-                clock,
-                config.device.max_force,
-            );
-            let supervisor =
-                Supervisor::new(safety, args.rate, device.capabilities().nominal_max_force_n)
-                    .map_err(|e| anyhow::anyhow!("in {origin}: {e}"))?;
+            let (device, controller, supervisor, clock) =
+                sim_parts(scenario, config.device.max_force, safety, args.rate)
+                    .with_context(|| format!("in {origin}"))?;
             session(
-                args,
-                device,
-                scenario.controller,
-                supervisor,
-                clock,
-                ticks,
-                &origin,
-                &safety,
+                args, device, controller, supervisor, clock, ticks, &origin, &safety,
             )
         }
     }
 }
 
-/// The default session without output or signals, for `bench-loop`: returns the report.
-pub fn run_for_bench(rate: f64, seconds: f64, log: &Path) -> Result<LoopReport> {
-    let config = default_scenario();
-    let scenario = config.build()?;
+type SimParts = (
+    SimulatedDevice<MonotonicClock>,
+    vguide_core::controller::Controller,
+    Supervisor,
+    MonotonicClock,
+);
+
+/// The simulated device on the monotonic clock, its controller and its supervisor.
+fn sim_parts(
+    scenario: vguide_sim::Scenario,
+    max_force: f64,
+    safety: SafetyConfig,
+    rate: f64,
+) -> Result<SimParts> {
     let clock = MonotonicClock {
         spin: Duration::from_micros(50),
     };
     let path = scenario.controller.field().path().clone();
-    let device = SimulatedDevice::new(
-        scenario.device,
-        scenario.input,
-        path,
-        clock,
+    let device = SimulatedDevice::new(scenario.device, scenario.input, path, clock, max_force);
+    let supervisor = Supervisor::new(safety, rate, device.capabilities().nominal_max_force_n)?;
+    Ok((device, scenario.controller, supervisor, clock))
+}
+
+/// The default session without output or signals, for `bench-loop`: returns the report.
+pub fn run_for_bench(rate: f64, seconds: f64, log: &Path) -> Result<LoopReport> {
+    let config = default_scenario();
+    let (device, controller, supervisor, clock) = sim_parts(
+        config.build()?,
         config.device.max_force,
-    );
-    let supervisor =
-        Supervisor::new(SafetyConfig::default(), rate, 3.3).map_err(|e| anyhow::anyhow!("{e}"))?;
+        SafetyConfig::default(),
+        rate,
+    )?;
     let (producer, consumer) = rtrb::RingBuffer::new(1 << 16);
     let writer = vguide_log::spawn_writer(log, consumer, json!({"bench": true}))?;
     let loop_config = LoopConfig {
@@ -236,7 +233,6 @@ pub fn run_for_bench(rate: f64, seconds: f64, log: &Path) -> Result<LoopReport> 
         ticks: Some((seconds * rate).round() as u64),
         ..LoopConfig::default()
     };
-    let controller = scenario.controller;
     let report = std::thread::spawn(move || {
         for w in vguide_device::rt::make_current_thread_realtime(80, None) {
             eprintln!("{w}");
