@@ -129,7 +129,7 @@ fn tracked_s_rises_monotonically_through_both_crossings_of_a_figure_eight() {
     let rows = simulate(
         &dir,
         &format!(
-            "[sim]\nduration = 6.0\n[path]\nkind = \"guide\"\nfile = {:?}\n[fixture]\nkind = \"passive\"\n[input]\nkind = \"tangent\"\nmagnitude = 0.2\n[initial]\nposition = [0.1, 0.0, 0.0]\n",
+            "[sim]\nduration = 9.0\n[path]\nkind = \"guide\"\nfile = {:?}\n[fixture]\nkind = \"passive\"\n[input]\nkind = \"tangent\"\nmagnitude = 0.2\n[initial]\nposition = [0.1, 0.0, 0.0]\n",
             s(&guide)
         ),
     );
@@ -145,6 +145,23 @@ fn tracked_s_rises_monotonically_through_both_crossings_of_a_figure_eight() {
     assert!(
         rows.last().unwrap()[S] > 0.9 * length,
         "the follower should reach the end"
+    );
+
+    // Past the end the follower keeps pushing: the force stays smooth (no chatter).
+    let end_row = rows
+        .iter()
+        .position(|r| r[S] >= length - 1e-9)
+        .expect("reaches the end");
+    let force = |r: &Vec<f64>| (r[13].powi(2) + r[14].powi(2) + r[15].powi(2)).sqrt();
+    let tail = &rows[end_row + 200..];
+    let ripple = tail
+        .windows(2)
+        .map(|w| (force(&w[1]) - force(&w[0])).abs())
+        .sum::<f64>()
+        / tail.len() as f64;
+    assert!(
+        ripple < 1e-3,
+        "force chatters past the end: {ripple:e} N per tick"
     );
 
     // Up to the end of the path (past it the follower is off the guide), tracked s never

@@ -128,15 +128,11 @@ impl GuidanceField {
         let s = projection.s;
         let tangent = self.path.tangent(s);
         let correction = projection.point - x;
-        // Past an end of an open path the correction points along the tangent; used as is,
-        // δ_r would shrink through zero at 1/k_c beyond the end and δ_d would flip back and
-        // forth there. So at the ends only its part across the tangent steers.
-        let at_end = !self.path.is_closed() && (s <= 0.0 || s >= self.path.length());
-        let steering = if at_end {
-            correction - tangent.as_ref() * correction.dot(&tangent)
-        } else {
-            correction
-        };
+        // Only the correction's part across the tangent steers. Inside a smooth path the
+        // correction is already across it; past the end of an open path (or near a
+        // polyline vertex) it is not, and used whole it would shrink δ_r through zero at
+        // 1/k_c beyond the end and flip δ_d back and forth there.
+        let steering = correction - tangent.as_ref() * correction.dot(&tangent);
         let raw = tangent.as_ref() + steering * self.correction_gain_per_m;
         let norm = raw.norm();
         let direction = if norm < MIN_DIRECTION_NORM {

@@ -10,15 +10,16 @@ use crate::path::{Curve, Path, Point, Projection};
 /// Each tick the nearest point is searched in `[s* − window, s* + window]` (on a polyline
 /// also at most [`MAX_WINDOW_SEGMENTS`](crate::path::MAX_WINDOW_SEGMENTS) segments each
 /// side). If the minimum lies on the window's edge the window slides, up to four times, and
-/// then a global search takes over. `s*` moves backwards only when the nearest point lies
-/// more than `hysteresis_m` behind it, so tremor cannot make it jitter, and a global
+/// then a global search takes over. `s*` moves backwards only when that brings the path
+/// more than `hysteresis_m` closer, so tremor cannot make it jitter, and a global
 /// re-acquisition needs the windowed answer to stay worse for `reacquire_ticks` ticks: at a
 /// crossing of two branches the window keeps the current branch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingConfig {
     /// Half-width of the arclength window searched around the previous `s*`, m.
     pub window_m: f64,
-    /// How far behind the current `s*` the nearest point must be before `s*` moves back, m.
+    /// How much closer a point behind the current `s*` must be before `s*` moves back to
+    /// it, m. (On the path this is how far back the tool must go.)
     pub hysteresis_m: f64,
     /// A global search is tried once the windowed nearest point is farther than this, m;
     /// it is taken when it is less than half as far for `reacquire_ticks` ticks in a row.
@@ -150,16 +151,21 @@ impl Tracker {
         } else {
             self.lost_ticks = 0;
         }
-        // The window's `s` is unwrapped around `s_prev`, so the difference is the step.
-        let back = s_prev - p.s;
-        if back > 0.0 && back <= self.config.hysteresis_m {
+        // The window's `s` is unwrapped around `s_prev`, so a smaller `s` is a step back.
+        // Step back only when that brings the path more than `hysteresis_m` closer: tremor
+        // on the path, or two nearly equidistant stretches (a curling end), cannot make s*
+        // flip back and forth.
+        if p.s < s_prev {
             let point = path.point(s_prev);
-            return Projection {
-                s: s_prev,
-                point,
-                distance: (x - point).norm(),
-                at_window_edge: false,
-            };
+            let held = (x - point).norm();
+            if held - p.distance <= self.config.hysteresis_m {
+                return Projection {
+                    s: s_prev,
+                    point,
+                    distance: held,
+                    at_window_edge: false,
+                };
+            }
         }
         p
     }

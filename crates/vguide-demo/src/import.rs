@@ -355,9 +355,15 @@ pub fn build_guide(demo: &Demonstration, options: &ImportOptions) -> Result<Guid
                 }
                 if interior {
                     pause_marks.push((path_points.len(), dwell));
+                    path_points.push(mean);
+                    path_speed.push(0.0);
+                } else if start == 0 {
+                    // Waiting before the motion: the path starts where the motion does.
+                    path_points.push(smoothed[end]);
+                    path_speed.push(speed[end]);
                 }
-                path_points.push(mean);
-                path_speed.push(0.0);
+                // Stillness after the motion is dropped: its mean can sit behind the last
+                // moving sample (filter lag) and would end the path with a reversal.
                 i = end + 1;
                 runs_iter.next();
                 continue;
@@ -389,8 +395,13 @@ pub fn build_guide(demo: &Demonstration, options: &ImportOptions) -> Result<Guid
     let step = options.resample_step_m.min(total / 2.0);
     let count = (total / step).floor() as usize;
     let mut targets: Vec<f64> = (0..=count).map(|k| k as f64 * step).collect();
-    if total - targets[targets.len() - 1] > 1e-9 {
+    // End exactly at the path's end, without a sliver of a last segment (its direction
+    // would be mostly noise).
+    let remainder = total - targets[targets.len() - 1];
+    if remainder > 0.5 * step || targets.len() < 3 {
         targets.push(total);
+    } else if let Some(last) = targets.last_mut() {
+        *last = total;
     }
     let mut points = Vec::with_capacity(targets.len());
     let mut v = Vec::with_capacity(targets.len());
@@ -413,6 +424,10 @@ pub fn build_guide(demo: &Demonstration, options: &ImportOptions) -> Result<Guid
         ]);
         v.push(path_speed[j] + u * (path_speed[j + 1] - path_speed[j]));
     }
+    // The ends of a motion wiggle as it slows (above the pause threshold, so not still):
+    // drop end points that would leave a sliver of a segment or a reversal, whose
+    // direction is noise, so the guide starts and ends heading the way the motion did.
+    trim_ends(&mut points, &mut v, &mut targets, 0.5 * step);
     // Arclength as the resampled polyline measures it (chords), so that the guide's `s`
     // and the polyline built from it agree exactly.
     let mut s = Vec::with_capacity(points.len());
@@ -470,6 +485,40 @@ pub fn build_guide(demo: &Demonstration, options: &ImportOptions) -> Result<Guid
             created_by: concat!("vguide ", env!("CARGO_PKG_VERSION")).into(),
         },
     })
+}
+
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Removes the next-to-end points (at both ends, from all three lists) while the end
+/// segment is shorter than `min_len` or turns back on the one before it.
+fn trim_ends(points: &mut Vec<[f64; 3]>, v: &mut Vec<f64>, targets: &mut Vec<f64>, min_len: f64) {
+    let bad = |a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]| {
+        // Segment b→c is the end one; a→b the one before it.
+        distance(b, c) < min_len || dot(&sub(c, b), &sub(b, a)) < 0.0
+    };
+    while points.len() > 3 {
+        let n = points.len();
+        if !bad(&points[n - 3], &points[n - 2], &points[n - 1]) {
+            break;
+        }
+        points.remove(n - 2);
+        v.remove(n - 2);
+        targets.remove(n - 2);
+    }
+    while points.len() > 3 {
+        if !bad(&points[2], &points[1], &points[0]) {
+            break;
+        }
+        points.remove(1);
+        v.remove(1);
+        targets.remove(1);
+    }
 }
 
 /// Reads, validates and converts a demonstration file in one go.

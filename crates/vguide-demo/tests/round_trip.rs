@@ -37,6 +37,29 @@ fn round_trip(shape: Shape, pauses: Vec<(f64, f64)>, noise_m: f64, seed: u64) {
     assert!(rel(sum.duration_s, truth.duration_s) < 0.02, "duration");
     assert!(rel(sum.speed_mean, truth.speed_mean) < 0.03, "mean speed");
     assert_eq!(sum.pauses.len(), truth.pauses.len(), "pause count");
+    // The path neither starts nor ends with a reversal or a sliver of a segment.
+    let p = &guide.points;
+    let seg = |i: usize| {
+        [
+            p[i + 1][0] - p[i][0],
+            p[i + 1][1] - p[i][1],
+            p[i + 1][2] - p[i][2],
+        ]
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let n = p.len();
+    for (a, b) in [(0, 1), (n - 3, n - 2)] {
+        assert!(
+            dot(seg(a), seg(b)) > 0.0,
+            "{shape:?}: the path reverses at its {}",
+            if a == 0 { "start" } else { "end" }
+        );
+    }
+    let step = guide.provenance.resample_step_m;
+    assert!(
+        guide.s[n - 1] - guide.s[n - 2] >= 0.4 * step,
+        "{shape:?}: sliver last segment"
+    );
     for (got, want) in sum.pauses.iter().zip(&truth.pauses) {
         assert!(
             (got.dwell_s - want.dwell_s).abs() <= 0.1,
