@@ -328,6 +328,11 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// A value for printing with six decimals, without a "-0.000000".
+fn tidy(v: f64) -> f64 {
+    if v.abs() < 5e-7 { 0.0 } else { v }
+}
+
 /// The part of a step response shown in the figures.
 fn window(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     points
@@ -361,7 +366,10 @@ fn print_summary(summary: &Summary, written: &[impl AsRef<Path>]) {
     for z in &summary.zero_input {
         println!(
             "zero input, {:<8} final speed {:.6} m/s (expected {:.6}: {})",
-            z.fixture, z.final_speed_sim, z.final_speed_expected, z.expected_model
+            z.fixture,
+            tidy(z.final_speed_sim),
+            z.final_speed_expected,
+            z.expected_model
         );
     }
     for p in written {
