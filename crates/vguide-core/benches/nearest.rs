@@ -15,19 +15,8 @@ fn helix_points(n: usize) -> Vec<Point> {
         .collect()
 }
 
-fn linear_scan(points: &[Point], q: &Point) -> f64 {
-    let mut best = f64::INFINITY;
-    for w in points.windows(2) {
-        let d = w[1] - w[0];
-        let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
-        best = best.min((q - (w[0] + d * t)).norm_squared());
-    }
-    best.sqrt()
-}
-
 fn bench_nearest(c: &mut Criterion) {
-    let points = helix_points(1_000_001);
-    let poly = Polyline::new(points.clone(), false).unwrap();
+    let poly = Polyline::new(helix_points(1_000_001), false).unwrap();
     let queries: Vec<Point> = (0..256)
         .map(|i| {
             let th = i as f64 * 3.9;
@@ -40,7 +29,7 @@ fn bench_nearest(c: &mut Criterion) {
         .collect();
     // Same answers, or the comparison means nothing.
     for q in &queries[..8] {
-        assert!((poly.nearest(q).distance - linear_scan(&points, q)).abs() < 1e-12);
+        assert!((poly.nearest(q).distance - poly.distance_by_scan(q)).abs() < 1e-12);
     }
     let mut group = c.benchmark_group("global_nearest_1e6_segments");
     let mut k = 0usize;
@@ -54,7 +43,7 @@ fn bench_nearest(c: &mut Criterion) {
     group.bench_function("linear_scan", |b| {
         b.iter(|| {
             k = (k + 1) % queries.len();
-            black_box(linear_scan(&points, black_box(&queries[k])))
+            black_box(poly.distance_by_scan(black_box(&queries[k])))
         })
     });
     group.finish();

@@ -21,11 +21,7 @@ fn controller(path: Path) -> Controller {
     let field = GuidanceField::new(path, SpeedProfile::constant(0.1).unwrap(), 50.0, 0.01).unwrap();
     let fixture = Fixture::Passive(PassiveParams {
         speed_guidance: true,
-        k_v: 1.0,
-        k_sv: 1.0,
-        k_tau: 0.25,
-        k_delta_min: 0.01,
-        k_delta_max: 10.0,
+        ..PassiveParams::TABLE_I
     });
     Controller::new(
         field,

@@ -47,11 +47,7 @@ fn fixtures() -> Vec<Fixture> {
     };
     let passive = |speed_guidance| PassiveParams {
         speed_guidance,
-        k_v: 1.0,
-        k_sv: 1.0,
-        k_tau: 0.25,
-        k_delta_min: 0.01,
-        k_delta_max: 10.0,
+        ..PassiveParams::TABLE_I
     };
     vec![
         Fixture::None,

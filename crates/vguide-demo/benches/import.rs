@@ -43,16 +43,6 @@ fn guide_path(n: usize) -> Polyline {
     Polyline::new(points, false).unwrap()
 }
 
-fn linear_scan(points: &[Point], q: &Point) -> f64 {
-    let mut best = f64::INFINITY;
-    for w in points.windows(2) {
-        let d = w[1] - w[0];
-        let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
-        best = best.min((q - (w[0] + d * t)).norm_squared());
-    }
-    best.sqrt()
-}
-
 fn bench_queries(c: &mut Criterion) {
     let mut tracked = c.benchmark_group("tracked_query");
     let mut paths = Vec::new();
@@ -86,10 +76,8 @@ fn bench_queries(c: &mut Criterion) {
         let queries: Vec<Point> = (0..64)
             .map(|i| Point::new(0.03 * (i as f64).cos(), 0.07 * (i as f64 * 0.3).sin(), 0.01))
             .collect();
-        let vertices = poly.vertices().to_vec();
         assert!(
-            (poly.nearest(&queries[3]).distance - linear_scan(&vertices, &queries[3])).abs()
-                < 1e-12
+            (poly.nearest(&queries[3]).distance - poly.distance_by_scan(&queries[3])).abs() < 1e-12
         );
         let mut k = 0;
         global.bench_with_input(BenchmarkId::new("bvh", n), n, |b, _| {
@@ -101,7 +89,7 @@ fn bench_queries(c: &mut Criterion) {
         global.bench_with_input(BenchmarkId::new("linear_scan", n), n, |b, _| {
             b.iter(|| {
                 k = (k + 1) % queries.len();
-                black_box(linear_scan(&vertices, black_box(&queries[k])))
+                black_box(poly.distance_by_scan(black_box(&queries[k])))
             })
         });
     }

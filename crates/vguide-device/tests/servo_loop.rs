@@ -45,11 +45,7 @@ fn controller() -> Controller {
     .unwrap();
     let fixture = Fixture::Passive(PassiveParams {
         speed_guidance: true,
-        k_v: 1.0,
-        k_sv: 1.0,
-        k_tau: 0.25,
-        k_delta_min: 0.01,
-        k_delta_max: 10.0,
+        ..PassiveParams::TABLE_I
     });
     Controller::new(
         field,

@@ -17,11 +17,7 @@ fn passive_fixture_holds_the_tangent_follower_on_a_circle_at_the_fixed_point_spe
     let lap = circle.length();
     let params = PassiveParams {
         speed_guidance: true,
-        k_v: 1.0,
-        k_sv: 1.0,
-        k_tau: 0.25,
-        k_delta_min: 0.01,
-        k_delta_max: 10.0,
+        ..PassiveParams::TABLE_I
     };
     let (desired, hand) = (0.1, 0.2);
     let field = GuidanceField::new(

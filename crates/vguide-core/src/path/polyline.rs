@@ -176,6 +176,20 @@ impl Polyline {
         self.segment_direction.len()
     }
 
+    /// Distance from `x` to the polyline by checking every segment: the slow reference that
+    /// tests and benchmarks hold the BVH-backed [`Curve::nearest`] against.
+    pub fn distance_by_scan(&self, x: &Point) -> f64 {
+        let n = self.vertices.len();
+        let mut best = f64::INFINITY;
+        for i in 0..self.segment_count() {
+            let a = self.vertices[i];
+            let d = self.vertices[(i + 1) % n] - a;
+            let t = ((x - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            best = best.min((x - (a + d * t)).norm_squared());
+        }
+        best.sqrt()
+    }
+
     /// Index of the segment containing the (wrapped or clamped) arclength `s`.
     pub fn segment_at(&self, s: f64) -> usize {
         let s = self.wrap(s);
