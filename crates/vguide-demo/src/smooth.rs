@@ -114,16 +114,19 @@ mod tests {
         assert!((out[2][0] - (-3.0 / 35.0)).abs() < 1e-12, "{}", out[2][0]);
     }
 
-    /// RMS gain of the 0.2 s quadratic window at 100 Hz for a sinusoid of `f` Hz.
-    fn gain(f: f64) -> f64 {
-        let t: Vec<f64> = (0..2000).map(|i| i as f64 * 0.01).collect();
+    /// RMS gain of the 0.2 s quadratic window for a sinusoid of `f` Hz sampled at
+    /// `rate` Hz for 20 s (the first and last 10% left out: end effects).
+    fn gain(f: f64, rate: f64) -> f64 {
+        let n = (20.0 * rate) as usize;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
         let x: Vec<[f64; 1]> = t
             .iter()
             .map(|&x| [(std::f64::consts::TAU * f * x).sin()])
             .collect();
         let out = smooth(&t, &x, half_window_for(&t, 0.2), 2);
+        let inner = n / 10..n - n / 10;
         let rms = |v: &[[f64; 1]]| {
-            (v[100..1900].iter().map(|v| v[0] * v[0]).sum::<f64>() / 1800.0).sqrt()
+            (v[inner.clone()].iter().map(|v| v[0] * v[0]).sum::<f64>() / inner.len() as f64).sqrt()
         };
         rms(&out) / rms(&x)
     }
@@ -131,24 +134,9 @@ mod tests {
     #[test]
     fn wide_windows_are_subsampled_but_keep_their_cutoff() {
         // At 10 kHz a 0.2 s window holds 2001 samples; the fit strides through 65 of them.
+        let (pass, stop) = (gain(1.0, 10_000.0), gain(10.0, 10_000.0));
+        assert!(pass > 0.98 && stop < 0.3, "{pass} {stop}");
         let t: Vec<f64> = (0..20_000).map(|i| i as f64 * 1e-4).collect();
-        let gain = |f: f64| {
-            let x: Vec<[f64; 1]> = t
-                .iter()
-                .map(|&x| [(std::f64::consts::TAU * f * x).sin()])
-                .collect();
-            let out = smooth(&t, &x, half_window_for(&t, 0.2), 2);
-            let rms = |v: &[[f64; 1]]| {
-                (v[2000..18000].iter().map(|v| v[0] * v[0]).sum::<f64>() / 16000.0).sqrt()
-            };
-            rms(&out) / rms(&x)
-        };
-        assert!(
-            gain(1.0) > 0.98 && gain(10.0) < 0.3,
-            "{} {}",
-            gain(1.0),
-            gain(10.0)
-        );
         let cubic: Vec<[f64; 1]> = t.iter().map(|&x| [x * x * x - x]).collect();
         let out = smooth(&t, &cubic, 1000, 3);
         assert!(
@@ -160,9 +148,17 @@ mod tests {
 
     #[test]
     fn passes_motion_and_attenuates_tremor() {
-        assert!(gain(1.0) > 0.98, "1 Hz motion gain {}", gain(1.0));
+        assert!(
+            gain(1.0, 100.0) > 0.98,
+            "1 Hz motion gain {}",
+            gain(1.0, 100.0)
+        );
         for f in [8.0, 10.0, 12.0] {
-            assert!(gain(f) < 0.3, "{f} Hz tremor gain {}", gain(f));
+            assert!(
+                gain(f, 100.0) < 0.3,
+                "{f} Hz tremor gain {}",
+                gain(f, 100.0)
+            );
         }
     }
 }
