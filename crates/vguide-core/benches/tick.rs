@@ -18,20 +18,9 @@ fn wavy_loop(n: usize) -> Polyline {
 }
 
 fn controller(path: Path) -> Controller {
-    let field = GuidanceField::new(path, SpeedProfile::constant(0.1).unwrap(), 50.0, 0.01).unwrap();
-    let fixture = Fixture::Passive(PassiveParams {
-        speed_guidance: true,
-        ..PassiveParams::TABLE_I
-    });
-    Controller::new(
-        field,
-        fixture,
-        Coupling::TABLE_I,
-        ForceLimit::new(3.3).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap()
+    vguide_testkit::ControllerBuilder::on(path)
+        .speed(0.1)
+        .build()
 }
 
 fn bench_tick(c: &mut Criterion) {

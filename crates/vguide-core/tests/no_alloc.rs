@@ -83,22 +83,10 @@ fn paths() -> Vec<Path> {
 fn steady_ticks_allocate_nothing() {
     for path in paths() {
         for fixture in fixtures() {
-            let field = GuidanceField::new(
-                path.clone(),
-                SpeedProfile::constant(0.05).unwrap(),
-                50.0,
-                0.01,
-            )
-            .unwrap();
-            let mut c = Controller::new(
-                field,
-                fixture,
-                Coupling::TABLE_I,
-                ForceLimit::new(3.0).unwrap(),
-                TrackingConfig::default(),
-                FieldAt::Master,
-            )
-            .unwrap();
+            let mut c = vguide_testkit::ControllerBuilder::on(path.clone())
+                .fixture(fixture)
+                .max_force(3.0)
+                .build();
             let dt = 1e-3;
             let sample = |k: usize| {
                 let th = 0.2 * k as f64 * dt * 5.0;

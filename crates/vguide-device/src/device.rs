@@ -81,8 +81,4 @@ pub trait HapticDevice {
     fn read(&mut self) -> Result<DeviceSample, Self::Error>;
     /// Commands a force, N, held until the next command.
     fn command_force(&mut self, force_n: Vector) -> Result<(), Self::Error>;
-    /// The hand's force on the device where it is known (simulations), N.
-    fn hand_force(&self) -> Option<Vector> {
-        None
-    }
 }

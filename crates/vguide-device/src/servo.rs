@@ -16,6 +16,7 @@ use vguide_core::path::{Point, Vector};
 
 use crate::clock::Clock;
 use crate::device::{DeviceError, HapticDevice};
+use crate::probe::ForceCell;
 use crate::stats::{Histogram, Percentiles};
 use crate::supervisor::{SafetyFault, Supervisor, SupervisorInput};
 
@@ -155,6 +156,7 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     log: Option<rtrb::Producer<LogEvent>>,
     stop: Arc<AtomicBool>,
     status: Arc<LiveStatus>,
+    hand_force: Option<Arc<ForceCell>>,
     period_hist: Histogram,
     compute_hist: Histogram,
     period_error_hist: Histogram,
@@ -188,6 +190,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             log: None,
             stop: Arc::new(AtomicBool::new(false)),
             status: Arc::new(LiveStatus::default()),
+            hand_force: None,
             period_hist: Histogram::new(),
             compute_hist: Histogram::new(),
             period_error_hist: Histogram::new(),
@@ -218,6 +221,12 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
     /// Live numbers for a status display.
     pub fn with_status(mut self, status: Arc<LiveStatus>) -> Self {
         self.status = status;
+        self
+    }
+
+    /// Logs the hand force that a sensor beside the device (or the simulator) stores here.
+    pub fn with_hand_force(mut self, cell: Arc<ForceCell>) -> Self {
+        self.hand_force = Some(cell);
         self
     }
 
@@ -309,7 +318,10 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             vp: out.proxy_velocity,
             fcm: decision.force,
             f_requested: out.force,
-            fh: self.device.hand_force().unwrap_or(Vector::repeat(f64::NAN)),
+            fh: self
+                .hand_force
+                .as_ref()
+                .map_or(Vector::repeat(f64::NAN), |cell| cell.load()),
             s: out.field.s,
             v_d: out.field.desired_speed,
             period_ns: period.as_nanos() as u64,

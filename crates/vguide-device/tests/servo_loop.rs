@@ -13,10 +13,10 @@ use vguide_device::device::{
     Capabilities, DeviceError, DeviceSample, ErrorKind, HapticDevice, Workspace,
 };
 use vguide_device::servo::{LogEvent, LoopConfig, ServoLoop};
-use vguide_device::sim::SimulatedDevice;
 use vguide_device::supervisor::{SafetyConfig, SafetyFault, Supervisor};
 use vguide_sim::device::{DeviceParams, SimDevice};
 use vguide_sim::input::HandInput;
+use vguide_sim::realtime::SimulatedDevice;
 
 struct Counting;
 thread_local! {
@@ -35,27 +35,9 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn controller() -> Controller {
-    let circle = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
-    let field = GuidanceField::new(
-        circle.into(),
-        SpeedProfile::constant(0.05).unwrap(),
-        50.0,
-        0.0,
-    )
-    .unwrap();
-    let fixture = Fixture::Passive(PassiveParams {
-        speed_guidance: true,
-        ..PassiveParams::TABLE_I
-    });
-    Controller::new(
-        field,
-        fixture,
-        Coupling::TABLE_I,
-        ForceLimit::new(3.3).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap()
+    vguide_testkit::ControllerBuilder::circle(0.05)
+        .end_ramp(0.0)
+        .build()
 }
 
 fn sim_device(clock: FakeClock) -> SimulatedDevice<FakeClock> {

@@ -34,23 +34,11 @@ fn line() -> Path {
 /// Runs the operator on `fixture` along a 1 m line for `seconds`; returns the device speed
 /// at the end.
 fn steady_speed(operator: &mut Operator, fixture: Fixture, seconds: f64) -> f64 {
-    let path = line();
-    let field = GuidanceField::new(
-        path.clone(),
-        SpeedProfile::constant(0.05).unwrap(),
-        50.0,
-        0.01,
-    )
-    .unwrap();
-    let mut controller = Controller::new(
-        field,
-        fixture,
-        Coupling::TABLE_I,
-        ForceLimit::new(10.0).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap();
+    let mut controller = vguide_testkit::ControllerBuilder::on(line())
+        .fixture(fixture)
+        .max_force(10.0)
+        .build();
+    let path = controller.field().path().clone();
     let params = DeviceParams {
         mass: 0.06 + operator.params().hand_mass,
         damping: 0.0,

@@ -17,11 +17,7 @@ use vguide_vendor::forcedimension::{DhdApi, DhdDevice};
 use vguide_vendor::openhaptics::{self, HdApi, HdDevice};
 
 fn controller() -> vguide_core::controller::Controller {
-    let mut c = vguide_sim::ScenarioConfig::default();
-    c.path.kind = vguide_sim::scenario::PathKind::Circle;
-    c.path.radius = 0.05;
-    c.fixture.speed_guidance = true;
-    c.build().unwrap().controller
+    vguide_testkit::ControllerBuilder::circle(0.05).build()
 }
 
 #[test]

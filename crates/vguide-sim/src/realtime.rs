@@ -1,16 +1,22 @@
-//! The simulated device of `vguide-sim` behind the [`HapticDevice`] trait, stepped in real
+//! The simulated device behind `vguide-device`'s [`HapticDevice`] trait, stepped in real
 //! time: each read advances the dynamics to the clock's present with the last commanded
-//! force and the scripted hand held.
+//! force and the scripted hand held. The hand's force is reported through a
+//! [`ForceCell`] (the simulator's own channel), not through the device trait.
 
 use std::time::Duration;
 
+use std::sync::Arc;
 use thiserror::Error;
-use vguide_core::path::{Path, Point, Vector};
-use vguide_sim::device::SimDevice;
-use vguide_sim::input::HandInput;
 
-use crate::clock::Clock;
-use crate::device::{Capabilities, DeviceError, DeviceSample, ErrorKind, HapticDevice, Workspace};
+use vguide_core::path::{Path, Point, Vector};
+use vguide_device::clock::Clock;
+use vguide_device::device::{
+    Capabilities, DeviceError, DeviceSample, ErrorKind, HapticDevice, Workspace,
+};
+use vguide_device::probe::ForceCell;
+
+use crate::device::SimDevice;
+use crate::input::HandInput;
 
 /// Errors of the simulated device (it has none of its own; this exists for the trait).
 #[derive(Debug, Error)]
@@ -35,7 +41,7 @@ pub struct SimulatedDevice<C: Clock> {
     start: Duration,
     last: Duration,
     force: Vector,
-    hand_force: Vector,
+    hand_force: Arc<ForceCell>,
     enabled: bool,
     max_force_n: f64,
 }
@@ -52,10 +58,15 @@ impl<C: Clock> SimulatedDevice<C> {
             start: now,
             last: now,
             force: Vector::zeros(),
-            hand_force: Vector::zeros(),
+            hand_force: Arc::new(ForceCell::default()),
             enabled: false,
             max_force_n,
         }
+    }
+
+    /// The cell the hand's force is stored in at every read, for the servo loop's log.
+    pub fn hand_force(&self) -> Arc<ForceCell> {
+        self.hand_force.clone()
     }
 }
 
@@ -91,15 +102,15 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
         let elapsed = now.saturating_sub(self.last).as_secs_f64();
         if elapsed > 0.0 {
             let t = self.last.saturating_sub(self.start).as_secs_f64();
-            self.hand_force = self.hand.force(t, &self.device.position(), &self.path);
+            let hand = self.hand.force(t, &self.device.position(), &self.path);
+            self.hand_force.store(&hand);
             let steps = (elapsed / SUBSTEP_S).ceil().max(1.0) as usize;
             let applied = if self.enabled {
                 self.force
             } else {
                 Vector::zeros()
             };
-            self.device
-                .step(&(applied + self.hand_force), elapsed, steps);
+            self.device.step(&(applied + hand), elapsed, steps);
             self.last = now;
         }
         Ok(DeviceSample {
@@ -113,9 +124,5 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
     fn command_force(&mut self, force_n: Vector) -> Result<(), Self::Error> {
         self.force = force_n;
         Ok(())
-    }
-
-    fn hand_force(&self) -> Option<Vector> {
-        Some(self.hand_force)
     }
 }
