@@ -67,7 +67,15 @@ pub fn run(args: &Args) -> Result<()> {
         .map_err(|_| anyhow::anyhow!("bare loop panicked"))?;
     eprintln!("servo loop (simulated device, passive fixture, MCAP log) …");
     let log = std::env::temp_dir().join(format!("vguide-bench-loop-{}.mcap", std::process::id()));
-    let report = crate::run::run_for_bench(args.rate, args.seconds, &log)?;
+    let config = vguide_session::SessionOptions {
+        rate_hz: args.rate,
+        duration_s: Some(args.seconds),
+        log: log.clone(),
+        signals: false,
+        ..vguide_session::SessionOptions::default()
+    }
+    .validate()?;
+    let report = vguide_session::run(config, |_| {})?.servo;
     let _ = std::fs::remove_file(&log);
     let servo = report.period_error;
     println!("period error |T_k - T| (us)   p50       p99     p99.9       max");

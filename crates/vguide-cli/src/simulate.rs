@@ -4,7 +4,7 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use vguide_sim::{CSV_HEADER, Record, ScenarioConfig};
+use vguide_sim::{COLUMNS, Record, ScenarioConfig};
 
 use crate::plot::{self, Panel, Series};
 
@@ -37,7 +37,7 @@ pub fn run(args: &Args) -> Result<()> {
     let file = std::fs::File::create(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut writer = csv::Writer::from_writer(std::io::BufWriter::new(file));
-    writer.write_record(CSV_HEADER)?;
+    writer.write_record(COLUMNS.iter().map(|c| c.name))?;
     let keep_for_plot = args.plot.is_some();
     let mut kept: Vec<Record> = Vec::new();
     let ticks = scenario.ticks;
@@ -47,12 +47,12 @@ pub fn run(args: &Args) -> Result<()> {
     let mut first_fault = None;
     scenario.run(|r| {
         if write_error.is_none() {
-            if let Err(e) = writer.write_record(r.csv_fields().iter().map(|v| format!("{v}"))) {
+            if let Err(e) = writer.write_record(r.values().iter().map(|v| format!("{v}"))) {
                 write_error = Some(e);
             }
         }
-        if first_fault.is_none() {
-            first_fault = r.fault.map(|f| (r.t, f));
+        if first_fault.is_none() && r.fault {
+            first_fault = Some(r.t);
         }
         if keep_for_plot {
             kept.push(*r);
@@ -72,7 +72,11 @@ pub fn run(args: &Args) -> Result<()> {
     writer
         .flush()
         .with_context(|| format!("writing {}", args.out.display()))?;
-    if let Some((t, fault)) = first_fault {
+    if let Some(t) = first_fault {
+        let fault = scenario
+            .controller
+            .fault()
+            .map_or("unknown".to_string(), |f| f.to_string());
         eprintln!("warning: fault latched at t = {t:.4} s: {fault}; force was zero from then on");
     }
     if let Some(path) = &args.plot {

@@ -114,10 +114,15 @@ fn simulate(dir: &Path, toml: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
+// Column indices of `simulate`'s CSV, looked up in the one column list.
+fn col(name: &str) -> usize {
+    vguide_device::record::column_index(name).unwrap()
+}
 const T: usize = 0;
 const XM: usize = 1;
-const S: usize = 19;
-const VD: usize = 20;
+static S: std::sync::LazyLock<usize> = std::sync::LazyLock::new(|| col("s"));
+static VD: std::sync::LazyLock<usize> = std::sync::LazyLock::new(|| col("v_d"));
+static FCM: std::sync::LazyLock<usize> = std::sync::LazyLock::new(|| col("fcm_x"));
 
 #[test]
 fn tracked_s_rises_monotonically_through_both_crossings_of_a_figure_eight() {
@@ -140,16 +145,16 @@ fn tracked_s_rises_monotonically_through_both_crossings_of_a_figure_eight() {
     let visits = near.windows(2).filter(|w| !w[0] && w[1]).count();
     assert_eq!(visits, 2, "expected two passes through the crossing");
     assert!(
-        rows.last().unwrap()[S] > 0.9 * length,
+        rows.last().unwrap()[*S] > 0.9 * length,
         "the follower should reach the end"
     );
 
     // Past the end the follower keeps pushing: the force stays smooth (no chatter).
     let end_row = rows
         .iter()
-        .position(|r| r[S] >= length - 1e-9)
+        .position(|r| r[*S] >= length - 1e-9)
         .expect("reaches the end");
-    let force = |r: &Vec<f64>| (r[13].powi(2) + r[14].powi(2) + r[15].powi(2)).sqrt();
+    let force = |r: &Vec<f64>| (r[*FCM].powi(2) + r[*FCM + 1].powi(2) + r[*FCM + 2].powi(2)).sqrt();
     let tail = &rows[end_row + 200..];
     let ripple = tail
         .windows(2)
@@ -165,7 +170,7 @@ fn tracked_s_rises_monotonically_through_both_crossings_of_a_figure_eight() {
     // steps back, while the global nearest point jumps between branches.
     let end = rows
         .iter()
-        .position(|r| r[S] >= length - 0.01)
+        .position(|r| r[*S] >= length - 0.01)
         .unwrap_or(rows.len());
     let rows = &rows[..end];
     assert_eq!(
@@ -181,10 +186,10 @@ fn tracked_s_rises_monotonically_through_both_crossings_of_a_figure_eight() {
     let mut prev_global = path.nearest(&xm(&rows[0])).s;
     for w in rows.windows(2) {
         assert!(
-            w[1][S] >= w[0][S],
+            w[1][*S] >= w[0][*S],
             "tracked s fell from {} to {} at t = {}",
-            w[0][S],
-            w[1][S],
+            w[0][*S],
+            w[1][*S],
             w[1][T]
         );
         let g = path.nearest(&xm(&w[1])).s;
@@ -214,8 +219,8 @@ fn a_demonstrated_pause_holds_v_d_at_zero_for_its_dwell_then_guidance_resumes() 
     // Longest run of exactly-zero v_d before the end of the path.
     let (mut best, mut start) = ((0.0, 0.0, 0.0), None);
     for r in &rows {
-        match (r[VD] == 0.0 && r[S] < 0.15, start) {
-            (true, None) => start = Some((r[T], r[S])),
+        match (r[*VD] == 0.0 && r[*S] < 0.15, start) {
+            (true, None) => start = Some((r[T], r[*S])),
             (false, Some((t0, s0))) => {
                 if r[T] - t0 > best.0 {
                     best = (r[T] - t0, t0, s0);
@@ -236,9 +241,9 @@ fn a_demonstrated_pause_holds_v_d_at_zero_for_its_dwell_then_guidance_resumes() 
     );
     // Guidance resumes: v_d comes back and the follower moves on past the pause.
     let after: Vec<&Vec<f64>> = rows.iter().filter(|r| r[T] > t0 + held + 0.5).collect();
-    assert!(after.iter().any(|r| r[VD] > 0.0), "v_d never came back");
+    assert!(after.iter().any(|r| r[*VD] > 0.0), "v_d never came back");
     assert!(
-        after.last().unwrap()[S] > s0 + 0.02,
+        after.last().unwrap()[*S] > s0 + 0.02,
         "the follower did not move on after the pause"
     );
 }

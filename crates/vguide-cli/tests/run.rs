@@ -118,8 +118,126 @@ fn a_five_second_session_runs_at_1khz_and_logs_every_tick() {
         .unwrap();
     assert!(export.status.success());
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.starts_with("t,xm_x,xm_y,xm_z,vm_x,vm_y,vm_z,xp_x,xp_y,xp_z,vp_x,vp_y,vp_z,fcm_x,fcm_y,fcm_z,fh_x,fh_y,fh_z,s,v_d"));
     assert_eq!(text.lines().count(), 5001);
+    // Exactly the columns of `vguide simulate`'s CSV, in order.
+    let scenario = dir.join("s.toml");
+    std::fs::write(&scenario, "[sim]\nduration = 0.01\n").unwrap();
+    let sim_csv = dir.join("sim.csv");
+    let sim = vguide()
+        .args([
+            "simulate",
+            "--config",
+            scenario.to_str().unwrap(),
+            "--out",
+            sim_csv.to_str().unwrap(),
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let sim_header = std::fs::read_to_string(&sim_csv).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(header, sim_header.lines().next().unwrap());
+    for column in [
+        "path_dist",
+        "saturated",
+        "fault",
+        "period_us",
+        "compute_us",
+        "speed",
+        "speed_err",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "{column} missing from {header}"
+        );
+    }
+    // The hand force of the simulated device reaches the log: 0.2 N along the tangent.
+    let row: Vec<f64> = text
+        .lines()
+        .nth(2500)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let names: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| row[names.iter().position(|c| *c == name).unwrap()];
+    let hand = (at("fh_x").powi(2) + at("fh_y").powi(2) + at("fh_z").powi(2)).sqrt();
+    assert!((hand - 0.2).abs() < 1e-9, "hand force {hand} N");
+    let speed = (at("vm_x").powi(2) + at("vm_y").powi(2) + at("vm_z").powi(2)).sqrt();
+    assert!(
+        (at("speed") - speed).abs() < 1e-9 && (at("speed_err") - (speed - at("v_d"))).abs() < 1e-9
+    );
+
+    // The structured parts, read by the Python package: metadata, config JSON, schemas.
+    assert_eq!(read["metadata"]["device"], "sim", "{read}");
+    assert_eq!(read["metadata"]["rate_hz"], "1000");
+    assert!(read["metadata"]["vguide_version"].is_string());
+    for key in ["path", "speed", "fixture", "coupling", "input"] {
+        assert!(
+            read["config"]["scenario"][key].is_object(),
+            "config lacks scenario.{key}: {}",
+            read["config"]
+        );
+    }
+    assert_eq!(read["config"]["scenario"]["fixture"]["kind"], "passive");
+    assert!(read["config"]["safety"]["max_force_n"].is_number());
+    for schema in [
+        "vguide.State",
+        "vguide.Config",
+        "vguide.Event",
+        "vguide.Timing",
+    ] {
+        assert!(
+            read["schema_properties"][schema].as_u64().unwrap() >= 3,
+            "{schema}: {read}"
+        );
+    }
+    assert_eq!(read["schema_properties"]["vguide.State"], names.len());
+
+    // The summary reports eq. 23 and the speed error from the log itself.
+    let summary = vguide()
+        .args(["log", "summary", log.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&summary.stdout);
+    assert!(
+        text.contains("Err (eq. 23)") && text.contains("|v| - v_d mean"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_file_that_is_not_mcap_is_refused() {
+    let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md");
+    let out = vguide()
+        .args(["log", "summary", readme.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("README.md") && err.contains("not an MCAP file"),
+        "{err}"
+    );
+    let dir = scratch("notmcap");
+    let csv = dir.join("x.csv");
+    let out = vguide()
+        .args([
+            "log",
+            "export",
+            readme.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!csv.exists(), "no output is made from a bad input");
 }
 
 fn start_long_run(log: &Path) -> std::process::Child {

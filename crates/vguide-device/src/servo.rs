@@ -8,46 +8,21 @@
 //! skipped deadlines.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use vguide_core::controller::{Controller, MasterSample};
 use vguide_core::path::{Point, Vector};
 
+use crate::bumpless::Bumpless;
 use crate::clock::Clock;
+use crate::command::LoopCommand;
 use crate::device::{DeviceError, HapticDevice};
 use crate::probe::ForceCell;
+pub use crate::record::TickRecord;
+use crate::snapshot::Snapshot;
 use crate::stats::{Histogram, Percentiles};
 use crate::supervisor::{SafetyFault, Supervisor, SupervisorInput};
-
-/// One tick, as handed to the logger.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TickRecord {
-    /// Seconds since the loop started.
-    pub t: f64,
-    /// Master position, m.
-    pub xm: Point,
-    /// Master velocity, m/s.
-    pub vm: Vector,
-    /// Proxy position, m.
-    pub xp: Point,
-    /// Proxy velocity, m/s.
-    pub vp: Vector,
-    /// Force sent to the device (after the supervisor), N.
-    pub fcm: Vector,
-    /// Force the controller asked for, N.
-    pub f_requested: Vector,
-    /// Hand force where known (NaN otherwise), N.
-    pub fh: Vector,
-    /// Tracked arclength, m.
-    pub s: f64,
-    /// Desired speed, m/s.
-    pub v_d: f64,
-    /// Time since the previous tick started, ns.
-    pub period_ns: u64,
-    /// Time this tick took, ns.
-    pub compute_ns: u64,
-}
 
 /// What the loop tells the logger.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,6 +46,13 @@ pub enum LogEvent {
         /// Seconds since start.
         t: f64,
     },
+    /// A command was applied at the start of this tick.
+    Command {
+        /// Seconds since start.
+        t: f64,
+        /// The command.
+        command: LoopCommand,
+    },
 }
 
 /// Loop settings.
@@ -84,6 +66,8 @@ pub struct LoopConfig {
     pub max_catch_up: Duration,
     /// End the loop as soon as a fault latches (force is zero from that tick on anyway).
     pub stop_on_fault: bool,
+    /// Time a fixture or gain change, or a pause, is blended over, s. Default 0.2.
+    pub blend_s: f64,
 }
 
 impl Default for LoopConfig {
@@ -93,23 +77,9 @@ impl Default for LoopConfig {
             ticks: None,
             max_catch_up: Duration::from_millis(100),
             stop_on_fault: true,
+            blend_s: 0.2,
         }
     }
-}
-
-/// Live numbers another thread may read while the loop runs (atomics, no locks).
-#[derive(Debug, Default)]
-pub struct LiveStatus {
-    /// Ticks done.
-    pub ticks: AtomicU64,
-    /// Last period, ns.
-    pub last_period_ns: AtomicU64,
-    /// Last tracked arclength, µm.
-    pub s_um: AtomicU64,
-    /// Last commanded force magnitude, µN.
-    pub force_un: AtomicU64,
-    /// A fault has latched.
-    pub faulted: AtomicBool,
 }
 
 /// How a run ended and how it went.
@@ -155,7 +125,9 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     config: LoopConfig,
     log: Option<rtrb::Producer<LogEvent>>,
     stop: Arc<AtomicBool>,
-    status: Arc<LiveStatus>,
+    snapshot: Arc<Snapshot>,
+    commands: Option<rtrb::Consumer<LoopCommand>>,
+    bumpless: Bumpless,
     hand_force: Option<Arc<ForceCell>>,
     period_hist: Histogram,
     compute_hist: Histogram,
@@ -189,7 +161,9 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             config,
             log: None,
             stop: Arc::new(AtomicBool::new(false)),
-            status: Arc::new(LiveStatus::default()),
+            snapshot: Arc::new(Snapshot::default()),
+            commands: None,
+            bumpless: Bumpless::new(config.blend_s),
             hand_force: None,
             period_hist: Histogram::new(),
             compute_hist: Histogram::new(),
@@ -218,10 +192,50 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         self
     }
 
-    /// Live numbers for a status display.
-    pub fn with_status(mut self, status: Arc<LiveStatus>) -> Self {
-        self.status = status;
+    /// Publishes every tick to this snapshot, for readers on other threads.
+    pub fn with_snapshot(mut self, snapshot: Arc<Snapshot>) -> Self {
+        self.snapshot = snapshot;
         self
+    }
+
+    /// Takes commands from this ring buffer, applied at the start of each tick.
+    pub fn with_commands(mut self, commands: rtrb::Consumer<LoopCommand>) -> Self {
+        self.commands = Some(commands);
+        self
+    }
+
+    /// The snapshot the loop publishes to.
+    pub fn snapshot(&self) -> Arc<Snapshot> {
+        self.snapshot.clone()
+    }
+
+    /// Applies the commands that arrived since the last tick.
+    fn apply_commands(&mut self, t: f64) {
+        while let Some(command) = self.commands.as_mut().and_then(|c| c.pop().ok()) {
+            match command {
+                LoopCommand::SetFixture(fixture) => {
+                    if self.controller.set_fixture(fixture).is_ok() {
+                        self.bumpless.switch();
+                    }
+                }
+                LoopCommand::SetCoupling(coupling) => {
+                    if self.controller.set_coupling(coupling).is_ok() {
+                        self.bumpless.switch();
+                    }
+                }
+                LoopCommand::PauseGuidance => self.bumpless.set_guidance(false),
+                LoopCommand::ResumeGuidance => {
+                    // Re-seat the proxy at the master so the spring starts relaxed.
+                    let _ = self
+                        .controller
+                        .place_proxy(self.last_position_read, self.velocity_estimate);
+                    self.bumpless.set_guidance(true);
+                }
+                LoopCommand::TrialStart(_) | LoopCommand::TrialEnd(_) => {}
+                LoopCommand::Stop => self.stop.store(true, Ordering::SeqCst),
+            }
+            self.emit(LogEvent::Command { t, command });
+        }
     }
 
     /// Logs the hand force that a sensor beside the device (or the simulator) stores here.
@@ -261,6 +275,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             period.as_secs_f64().min(0.1)
         };
 
+        self.apply_commands(t);
         match self.device.read() {
             Ok(sample) => {
                 let velocity = match sample.velocity {
@@ -286,6 +301,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             velocity: self.velocity_estimate,
         };
         let out = self.controller.tick(&master, dt);
+        let requested = self.bumpless.apply(out.force, dt);
         if let Some(cause) = out.fault {
             if let Some(fault) = self.supervisor.latch(SafetyFault::Controller(cause)) {
                 self.emit(LogEvent::Fault { t, fault });
@@ -298,8 +314,11 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             position: master.position,
             velocity: master.velocity,
             stretch_m: (master.position - out.proxy_position).norm(),
-            requested: out.force,
+            requested,
         });
+        if self.supervisor.fault().is_some() {
+            self.bumpless.clear();
+        }
         if let Some(fault) = decision.new_fault {
             self.emit(LogEvent::Fault { t, fault });
         }
@@ -310,6 +329,8 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             self.device_error(&e, t);
         }
         let compute = self.clock.now().saturating_sub(now);
+        let period_ns = period.as_nanos() as u64;
+        let compute_ns = compute.as_nanos() as u64;
         let record = TickRecord {
             t,
             xm: master.position,
@@ -317,41 +338,36 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             xp: out.proxy_position,
             vp: out.proxy_velocity,
             fcm: decision.force,
-            f_requested: out.force,
+            f_requested: requested,
             fh: self
                 .hand_force
                 .as_ref()
                 .map_or(Vector::repeat(f64::NAN), |cell| cell.load()),
             s: out.field.s,
             v_d: out.field.desired_speed,
-            period_ns: period.as_nanos() as u64,
-            compute_ns: compute.as_nanos() as u64,
+            path_dist: out.field.correction.norm(),
+            saturated: out.saturated,
+            fault: self.supervisor.fault().is_some(),
+            period_us: if period.is_zero() {
+                f64::NAN
+            } else {
+                period_ns as f64 / 1e3
+            },
+            compute_us: compute_ns as f64 / 1e3,
         };
         if !period.is_zero() {
-            self.period_hist.record(record.period_ns);
+            self.period_hist.record(period_ns);
             let nominal_ns = (nominal * 1e9) as u64;
             self.period_error_hist
-                .record(record.period_ns.abs_diff(nominal_ns));
+                .record(period_ns.abs_diff(nominal_ns));
         }
-        self.compute_hist.record(record.compute_ns);
+        self.compute_hist.record(compute_ns);
         if compute.as_secs_f64() > nominal {
             self.overruns += 1;
         }
         self.ticks += 1;
         self.emit(LogEvent::Tick(record));
-        self.status.ticks.store(self.ticks, Ordering::Relaxed);
-        self.status
-            .last_period_ns
-            .store(record.period_ns, Ordering::Relaxed);
-        self.status
-            .s_um
-            .store((record.s.max(0.0) * 1e6) as u64, Ordering::Relaxed);
-        self.status
-            .force_un
-            .store((record.fcm.norm() * 1e6) as u64, Ordering::Relaxed);
-        if self.supervisor.fault().is_some() {
-            self.status.faulted.store(true, Ordering::Relaxed);
-        }
+        self.snapshot.publish(&record);
         record
     }
 

@@ -4,13 +4,18 @@
 //! Foxglove. The [writer] runs on its own thread, draining the servo loop's wait-free ring
 //! buffer and closing a chunk at least every 50 ms, so a run killed with SIGKILL leaves a
 //! file that standard readers read up to its last complete chunk. The [reader] summarises
-//! a log and exports it as the same CSV columns as `vguide simulate`.
+//! a log (with the paper's speed-matching error per marked trial) and exports it with the
+//! same columns as `vguide simulate` (`vguide_device::record::COLUMNS`). Every channel has a
+//! JSON Schema with properties ([schema]), and a metadata record names the session.
 
 pub mod reader;
+pub mod schema;
 pub mod writer;
 
-pub use reader::{LogSummary, export_csv, summarise};
-pub use writer::{LogError, WriterHandle, spawn_writer};
+pub use reader::{
+    LogSummary, TrialSummary, export_csv, read_config, read_metadata, records, summarise,
+};
+pub use writer::{LogError, LogHeader, WriterHandle, spawn_writer};
 
 /// Topic of the per-tick state.
 pub const STATE_TOPIC: &str = "/vguide/state";
@@ -21,8 +26,6 @@ pub const EVENTS_TOPIC: &str = "/vguide/events";
 /// Topic of the 1 Hz timing statistics.
 pub const TIMING_TOPIC: &str = "/vguide/timing";
 
-/// The per-tick columns, shared with `vguide simulate`'s CSV.
-pub const STATE_FIELDS: [&str; 21] = [
-    "t", "xm_x", "xm_y", "xm_z", "vm_x", "vm_y", "vm_z", "xp_x", "xp_y", "xp_z", "vp_x", "vp_y",
-    "vp_z", "fcm_x", "fcm_y", "fcm_z", "fh_x", "fh_y", "fh_z", "s", "v_d",
-];
+/// Name of the metadata record (vguide's version, device, rate, subject, condition, trial,
+/// path length and closure).
+pub const METADATA_NAME: &str = "vguide";

@@ -9,12 +9,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use mcap::records::MessageHeader;
+use mcap::records::{MessageHeader, Metadata};
 use serde_json::{Value, json};
 use thiserror::Error;
-use vguide_device::servo::{LogEvent, TickRecord};
+use vguide_device::record::{COLUMNS, TickRecord};
+use vguide_device::servo::LogEvent;
 
-use crate::{CONFIG_TOPIC, EVENTS_TOPIC, STATE_FIELDS, STATE_TOPIC, TIMING_TOPIC};
+use crate::{CONFIG_TOPIC, EVENTS_TOPIC, METADATA_NAME, STATE_TOPIC, TIMING_TOPIC, schema};
 
 /// A log could not be written or read.
 #[derive(Debug, Error)]
@@ -35,10 +36,28 @@ pub enum LogError {
         /// What went wrong.
         message: String,
     },
+    /// The file is not an MCAP file at all.
+    #[error(
+        "{path}: not an MCAP file (it does not start with the MCAP magic bytes); give a session log written by `vguide run`"
+    )]
+    NotMcap {
+        /// The file.
+        path: PathBuf,
+    },
 }
 
 /// Longest time between chunk flushes: bounds what a SIGKILL can lose.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(50);
+
+/// What a log holds besides the ticks: the configuration message and the metadata record
+/// (vguide's version, device, rate, subject, condition, trial).
+#[derive(Debug, Clone, Default)]
+pub struct LogHeader {
+    /// Written once on `/vguide/config`.
+    pub config: Value,
+    /// Written as the `vguide` metadata record.
+    pub metadata: BTreeMap<String, String>,
+}
 
 /// The running writer: stop it with [`WriterHandle::finish`].
 pub struct WriterHandle {
@@ -60,175 +79,224 @@ impl WriterHandle {
     }
 }
 
-fn state_schema() -> Value {
-    let props: serde_json::Map<String, Value> = STATE_FIELDS
+/// The state message: every column by name; non-finite values as null.
+pub fn tick_json(r: &TickRecord) -> Value {
+    let map: serde_json::Map<String, Value> = COLUMNS
         .iter()
-        .map(|f| (f.to_string(), json!({ "type": ["number", "null"] })))
-        .collect();
-    json!({ "title": "vguide.State", "description": "One servo tick: master, proxy, forces (N), tracked s (m), v_d (m/s); SI units", "type": "object", "properties": props })
-}
-
-fn tick_json(r: &TickRecord) -> Value {
-    let v = [
-        r.t, r.xm.x, r.xm.y, r.xm.z, r.vm.x, r.vm.y, r.vm.z, r.xp.x, r.xp.y, r.xp.z, r.vp.x,
-        r.vp.y, r.vp.z, r.fcm.x, r.fcm.y, r.fcm.z, r.fh.x, r.fh.y, r.fh.z, r.s, r.v_d,
-    ];
-    let mut map: serde_json::Map<String, Value> = STATE_FIELDS
-        .iter()
-        .zip(v)
-        .map(|(k, x)| {
-            (
-                k.to_string(),
-                if x.is_finite() { json!(x) } else { Value::Null },
-            )
+        .zip(r.values())
+        .map(|(c, x)| {
+            let v = if x.is_finite() { json!(x) } else { Value::Null };
+            (c.name.to_string(), v)
         })
         .collect();
-    map.insert("period_us".into(), json!(r.period_ns as f64 / 1e3));
-    map.insert("compute_us".into(), json!(r.compute_ns as f64 / 1e3));
     Value::Object(map)
 }
 
-struct Channels {
-    state: u16,
-    events: u16,
-    timing: u16,
+type McapWriter = mcap::Writer<BufWriter<File>>;
+
+/// An open file with its channels.
+struct Sink {
+    path: PathBuf,
+    writer: McapWriter,
+    channels: [u16; 4],
+    sequence: [u32; 4],
+    epoch_ns: u64,
+    written: u64,
+    last_flush: Instant,
 }
 
-/// Starts the writer thread on `path`, draining `events`. `config` is written once.
+const STATE: usize = 0;
+const EVENTS: usize = 1;
+const TIMING: usize = 2;
+const CONFIG: usize = 3;
+
+impl Sink {
+    fn err(&self, e: mcap::McapError) -> LogError {
+        LogError::Mcap {
+            path: self.path.clone(),
+            message: e.to_string(),
+        }
+    }
+
+    fn open(path: &Path, header: &LogHeader) -> Result<Self, LogError> {
+        let mcap_err = |e: mcap::McapError| LogError::Mcap {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let file = File::create(path).map_err(|source| LogError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Lz4))
+            .profile("")
+            .chunk_size(Some(1 << 20))
+            .create(BufWriter::new(file))
+            .map_err(mcap_err)?;
+        let topics = [
+            (STATE_TOPIC, "vguide.State", schema::state()),
+            (EVENTS_TOPIC, "vguide.Event", schema::event()),
+            (TIMING_TOPIC, "vguide.Timing", schema::timing()),
+            (CONFIG_TOPIC, "vguide.Config", schema::config()),
+        ];
+        let mut channels = [0u16; 4];
+        for (slot, (topic, name, body)) in topics.iter().enumerate() {
+            let id = writer
+                .add_schema(name, "jsonschema", body.to_string().as_bytes())
+                .map_err(mcap_err)?;
+            channels[slot] = writer
+                .add_channel(id, topic, "json", &BTreeMap::new())
+                .map_err(mcap_err)?;
+        }
+        writer
+            .write_metadata(&Metadata {
+                name: METADATA_NAME.into(),
+                metadata: header.metadata.clone(),
+            })
+            .map_err(mcap_err)?;
+        let epoch_ns = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        let mut sink = Self {
+            path: path.to_path_buf(),
+            writer,
+            channels,
+            sequence: [0; 4],
+            epoch_ns,
+            written: 0,
+            last_flush: Instant::now(),
+        };
+        sink.write(CONFIG, 0.0, &header.config)?;
+        sink.writer.flush().map_err(|e| sink.err(e))?;
+        Ok(sink)
+    }
+
+    fn write(&mut self, slot: usize, t: f64, body: &Value) -> Result<(), LogError> {
+        let time = self.epoch_ns + (t.max(0.0) * 1e9) as u64;
+        self.sequence[slot] += 1;
+        let header = MessageHeader {
+            channel_id: self.channels[slot],
+            sequence: self.sequence[slot],
+            log_time: time,
+            publish_time: time,
+        };
+        let result = self
+            .writer
+            .write_to_known_channel(&header, body.to_string().as_bytes());
+        result.map_err(|e| self.err(e))?;
+        self.written += 1;
+        Ok(())
+    }
+
+    fn flush_if_due(&mut self) -> Result<(), LogError> {
+        if self.last_flush.elapsed() >= FLUSH_EVERY {
+            let result = self.writer.flush();
+            result.map_err(|e| self.err(e))?;
+            self.last_flush = Instant::now();
+        }
+        Ok(())
+    }
+}
+
+/// What an event says on `/vguide/events`.
+fn event_json(event: &LogEvent) -> Option<(f64, Value)> {
+    let body =
+        |t: f64, kind: &str, message: String| json!({"t": t, "kind": kind, "message": message});
+    Some(match *event {
+        LogEvent::Tick(_) => return None,
+        LogEvent::Fault { t, fault } => (t, body(t, "fault", fault.to_string())),
+        LogEvent::Engaged { t } => (
+            t,
+            body(t, "engaged", "safe engage complete: full force".into()),
+        ),
+        LogEvent::RecoverableError { t } => {
+            (t, body(t, "warning", "recoverable device error".into()))
+        }
+        LogEvent::Command { t, command } => {
+            use vguide_device::command::LoopCommand;
+            match command {
+                LoopCommand::TrialStart(n) | LoopCommand::TrialEnd(n) => {
+                    let kind = command.name();
+                    let mut b = body(t, kind, format!("{kind} {n}"));
+                    b["trial"] = json!(n);
+                    (t, b)
+                }
+                other => (t, body(t, "command", format!("{other:?}"))),
+            }
+        }
+    })
+}
+
+/// Timing statistics over one window of ticks.
+#[derive(Default)]
+struct TimingWindow {
+    periods_ns: Vec<u64>,
+    compute_ns: Vec<u64>,
+    next_s: f64,
+}
+
+impl TimingWindow {
+    fn push(&mut self, r: &TickRecord) -> Option<Value> {
+        if r.period_us.is_finite() {
+            self.periods_ns.push((r.period_us * 1e3) as u64);
+        }
+        self.compute_ns.push((r.compute_us.max(0.0) * 1e3) as u64);
+        if self.next_s == 0.0 {
+            self.next_s = 1.0;
+        }
+        if r.t < self.next_s {
+            return None;
+        }
+        self.next_s += 1.0;
+        let q = |v: &mut Vec<u64>, p: f64| {
+            if v.is_empty() {
+                return 0.0;
+            }
+            v.sort_unstable();
+            v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 / 1e3
+        };
+        let (p, c) = (&mut self.periods_ns, &mut self.compute_ns);
+        let body = json!({
+            "t": r.t, "ticks": c.len(),
+            "period_p50_us": q(p, 0.5), "period_p99_us": q(p, 0.99), "period_max_us": q(p, 1.0),
+            "compute_p50_us": q(c, 0.5), "compute_p99_us": q(c, 0.99), "compute_max_us": q(c, 1.0),
+        });
+        p.clear();
+        c.clear();
+        Some(body)
+    }
+}
+
+/// Starts the writer thread on `path`, draining `events`. The header is written first.
 /// Log times are wall-clock nanoseconds (the run's start plus each tick's `t`).
 pub fn spawn_writer(
     path: &Path,
     mut events: rtrb::Consumer<LogEvent>,
-    config: Value,
+    header: LogHeader,
 ) -> Result<WriterHandle, LogError> {
-    let io = |source| LogError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mcap_err = |e: mcap::McapError| LogError::Mcap {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let file = File::create(path).map_err(io)?;
-    let options = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Lz4))
-        .profile("")
-        .chunk_size(Some(1 << 20));
-    let mut writer = options.create(BufWriter::new(file)).map_err(mcap_err)?;
-    let meta = BTreeMap::new();
-    let json_schema = |w: &mut mcap::Writer<BufWriter<File>>, name: &str, schema: Value| {
-        w.add_schema(name, "jsonschema", schema.to_string().as_bytes())
-    };
-    let s_state = json_schema(&mut writer, "vguide.State", state_schema()).map_err(mcap_err)?;
-    let s_config = json_schema(
-        &mut writer,
-        "vguide.Config",
-        json!({"title": "vguide.Config", "type": "object"}),
-    )
-    .map_err(mcap_err)?;
-    let s_event = json_schema(
-        &mut writer,
-        "vguide.Event",
-        json!({"title": "vguide.Event", "type": "object", "properties": {"t": {"type": "number"}, "kind": {"type": "string"}, "message": {"type": "string"}}}),
-    )
-    .map_err(mcap_err)?;
-    let s_timing = json_schema(
-        &mut writer,
-        "vguide.Timing",
-        json!({"title": "vguide.Timing", "type": "object"}),
-    )
-    .map_err(mcap_err)?;
-    let channels = Channels {
-        state: writer
-            .add_channel(s_state, STATE_TOPIC, "json", &meta)
-            .map_err(mcap_err)?,
-        events: writer
-            .add_channel(s_event, EVENTS_TOPIC, "json", &meta)
-            .map_err(mcap_err)?,
-        timing: writer
-            .add_channel(s_timing, TIMING_TOPIC, "json", &meta)
-            .map_err(mcap_err)?,
-    };
-    let config_channel = writer
-        .add_channel(s_config, CONFIG_TOPIC, "json", &meta)
-        .map_err(mcap_err)?;
-    let epoch_ns = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64);
-    writer
-        .write_to_known_channel(
-            &MessageHeader {
-                channel_id: config_channel,
-                sequence: 0,
-                log_time: epoch_ns,
-                publish_time: epoch_ns,
-            },
-            config.to_string().as_bytes(),
-        )
-        .map_err(mcap_err)?;
-    writer.flush().map_err(mcap_err)?;
-
+    let mut sink = Sink::open(path, &header)?;
     let done = Arc::new(AtomicBool::new(false));
     let done_flag = done.clone();
-    let path_buf = path.to_path_buf();
     let thread = std::thread::Builder::new()
         .name("vguide-log".into())
         .spawn(move || {
-            let mcap_err = |e: mcap::McapError| LogError::Mcap { path: path_buf.clone(), message: e.to_string() };
-            let mut written = 1u64;
-            let mut seq = [0u32; 3];
-            let mut last_flush = Instant::now();
-            let mut window: Vec<u64> = Vec::with_capacity(20_000);
-            let mut window_compute: Vec<u64> = Vec::with_capacity(20_000);
-            let mut next_timing = 1.0;
-            let mut write = |w: &mut mcap::Writer<BufWriter<File>>, channel: u16, slot: usize, t: f64, body: &Value| {
-                let time = epoch_ns + (t.max(0.0) * 1e9) as u64;
-                seq[slot] += 1;
-                w.write_to_known_channel(
-                    &MessageHeader { channel_id: channel, sequence: seq[slot], log_time: time, publish_time: time },
-                    body.to_string().as_bytes(),
-                )
-            };
+            let mut timing = TimingWindow::default();
             loop {
                 let finishing = done_flag.load(Ordering::SeqCst);
                 let mut any = false;
                 while let Ok(event) = events.pop() {
                     any = true;
-                    match event {
-                        LogEvent::Tick(r) => {
-                            write(&mut writer, channels.state, 0, r.t, &tick_json(&r)).map_err(mcap_err)?;
-                            window.push(r.period_ns);
-                            window_compute.push(r.compute_ns);
-                            if r.t >= next_timing {
-                                let stats = timing_json(r.t, &mut window, &mut window_compute);
-                                write(&mut writer, channels.timing, 2, r.t, &stats).map_err(mcap_err)?;
-                                written += 1;
-                                next_timing += 1.0;
-                            }
+                    if let LogEvent::Tick(r) = &event {
+                        sink.write(STATE, r.t, &tick_json(r))?;
+                        if let Some(stats) = timing.push(r) {
+                            sink.write(TIMING, r.t, &stats)?;
                         }
-                        LogEvent::Fault { t, fault } => {
-                            let body = json!({"t": t, "kind": "fault", "message": fault.to_string()});
-                            write(&mut writer, channels.events, 1, t, &body).map_err(mcap_err)?;
-                        }
-                        LogEvent::Engaged { t } => {
-                            let body = json!({"t": t, "kind": "engaged", "message": "safe engage complete: full force"});
-                            write(&mut writer, channels.events, 1, t, &body).map_err(mcap_err)?;
-                        }
-                        LogEvent::RecoverableError { t } => {
-                            let body = json!({"t": t, "kind": "warning", "message": "recoverable device error"});
-                            write(&mut writer, channels.events, 1, t, &body).map_err(mcap_err)?;
-                        }
+                    } else if let Some((t, body)) = event_json(&event) {
+                        sink.write(EVENTS, t, &body)?;
                     }
-                    written += 1;
-                    if last_flush.elapsed() >= FLUSH_EVERY {
-                        writer.flush().map_err(mcap_err)?;
-                        last_flush = Instant::now();
-                    }
+                    sink.flush_if_due()?;
                 }
-                if last_flush.elapsed() >= FLUSH_EVERY {
-                    writer.flush().map_err(mcap_err)?;
-                    last_flush = Instant::now();
-                }
+                sink.flush_if_due()?;
                 if finishing && !any {
                     break;
                 }
@@ -236,28 +304,13 @@ pub fn spawn_writer(
                     std::thread::sleep(Duration::from_millis(2));
                 }
             }
-            writer.finish().map_err(mcap_err)?;
-            Ok(written)
+            let result = sink.writer.finish();
+            result.map_err(|e| sink.err(e))?;
+            Ok(sink.written)
         })
-        .map_err(io)?;
+        .map_err(|source| LogError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     Ok(WriterHandle { done, thread })
-}
-
-fn timing_json(t: f64, periods: &mut Vec<u64>, compute: &mut Vec<u64>) -> Value {
-    let q = |v: &mut Vec<u64>, p: f64| {
-        if v.is_empty() {
-            return 0.0;
-        }
-        v.sort_unstable();
-        v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 / 1e3
-    };
-    let body = json!({
-        "t": t,
-        "ticks": periods.len(),
-        "period_p50_us": q(periods, 0.5), "period_p99_us": q(periods, 0.99), "period_max_us": q(periods, 1.0),
-        "compute_p50_us": q(compute, 0.5), "compute_p99_us": q(compute, 0.99), "compute_max_us": q(compute, 1.0),
-    });
-    periods.clear();
-    compute.clear();
-    body
 }

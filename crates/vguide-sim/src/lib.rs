@@ -16,5 +16,5 @@ pub mod runner;
 pub mod scenario;
 
 pub use error::SimError;
-pub use runner::{CSV_HEADER, Record};
+pub use runner::{COLUMNS, Record};
 pub use scenario::{Scenario, ScenarioConfig};

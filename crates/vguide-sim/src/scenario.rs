@@ -4,15 +4,16 @@
 use std::path::{Path as FsPath, PathBuf};
 
 use nalgebra::Unit;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use vguide_core::prelude::*;
+use vguide_device::safety::SafetyTable;
 
 use crate::device::{DeviceParams, SimDevice};
 use crate::error::{SimError, check_finite, check_non_negative, check_positive, core};
 use crate::input::HandInput;
 
 /// `[sim]`: timing of the sampled-data simulation.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
     /// Servo period `T`, s. Default 0.001.
@@ -33,7 +34,7 @@ impl Default for SimConfig {
 }
 
 /// `[device]`: the simulated master.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DeviceConfig {
     /// Effective mass, kg. Default 0.06 (Table I).
@@ -57,7 +58,7 @@ impl Default for DeviceConfig {
 }
 
 /// `[coupling]`: proxy–master coupling and proxy admittance.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CouplingConfig {
     /// `k_r`, N/m. Default 200.
@@ -82,7 +83,7 @@ impl Default for CouplingConfig {
 }
 
 /// Path shape names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum PathKind {
     /// `start`, `end`.
@@ -100,7 +101,7 @@ pub enum PathKind {
 }
 
 /// `[path]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PathConfig {
     /// Shape. Default `line`.
@@ -149,7 +150,7 @@ impl Default for PathConfig {
 }
 
 /// Speed profile names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum SpeedKind {
     /// `value`.
@@ -162,7 +163,7 @@ pub enum SpeedKind {
 }
 
 /// `[speed]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SpeedConfig {
     /// Profile. Default `constant`.
@@ -198,7 +199,7 @@ impl Default for SpeedConfig {
 }
 
 /// Fixture names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum FixtureKind {
     /// Zero force.
@@ -215,7 +216,7 @@ pub enum FixtureKind {
 }
 
 /// Where the field is evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum FieldAtConfig {
     /// At the master.
@@ -226,7 +227,7 @@ pub enum FieldAtConfig {
 }
 
 /// `[fixture]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FixtureConfig {
     /// Fixture. Default `passive`.
@@ -274,7 +275,7 @@ impl Default for FixtureConfig {
 }
 
 /// `[tracking]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackingTable {
     /// Window half-width, m. Default 0.02.
@@ -299,7 +300,7 @@ impl Default for TrackingTable {
 }
 
 /// Hand input names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum InputKind {
     /// No hand force.
@@ -318,7 +319,7 @@ pub enum InputKind {
 }
 
 /// `[input]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InputConfig {
     /// Kind. Default `step`.
@@ -354,7 +355,7 @@ impl Default for InputConfig {
 }
 
 /// `[initial]`.
-#[derive(Debug, Clone, Deserialize, Default)]
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialConfig {
     /// Master position, m. Default [0, 0, 0].
@@ -363,8 +364,37 @@ pub struct InitialConfig {
     pub velocity: [f64; 3],
 }
 
+/// `[session]`: who and what a session is, written into its log's metadata.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SessionTable {
+    /// Subject ID. Default empty.
+    pub subject: String,
+    /// Condition name. Default empty.
+    pub condition: String,
+    /// Trial number. Default none.
+    pub trial: Option<u32>,
+    /// Free text. Default empty.
+    pub notes: String,
+    /// Time a fixture or gain change made while the session runs is blended over, s.
+    /// Default 0.2; 0 switches at once.
+    pub blend: f64,
+}
+
+impl Default for SessionTable {
+    fn default() -> Self {
+        Self {
+            subject: String::new(),
+            condition: String::new(),
+            trial: None,
+            notes: String::new(),
+            blend: 0.2,
+        }
+    }
+}
+
 /// A whole scenario file.
-#[derive(Debug, Clone, Deserialize, Default)]
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScenarioConfig {
     /// `[sim]`.
@@ -385,8 +415,10 @@ pub struct ScenarioConfig {
     pub input: InputConfig,
     /// `[initial]`.
     pub initial: InitialConfig,
-    /// `[safety]`: read by `vguide run` (the supervisor's limits); ignored by `simulate`.
-    pub safety: toml::Table,
+    /// `[safety]`: the supervisor's limits for a real-time session; ignored by `simulate`.
+    pub safety: SafetyTable,
+    /// `[session]`: labels for the session's log; ignored by `simulate`.
+    pub session: SessionTable,
     /// Directory that relative file names are resolved against.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -586,17 +618,7 @@ impl ScenarioConfig {
         check_positive("device.max_force", d.max_force)?;
         let limit = ForceLimit::new(d.max_force).map_err(core("[device]"))?;
 
-        let c = &self.coupling;
-        check_positive("coupling.stiffness", c.stiffness)?;
-        check_non_negative("coupling.damping", c.damping)?;
-        check_positive("coupling.admittance", c.admittance)?;
-        check_non_negative("coupling.coupling_damping", c.coupling_damping)?;
-        let coupling = Coupling {
-            stiffness: c.stiffness,
-            damping: c.damping,
-            admittance: c.admittance,
-            coupling_damping: c.coupling_damping,
-        };
+        let (fixture, coupling) = self.fixture_and_coupling()?;
 
         let (path, speed, pauses) = match self.path.kind {
             PathKind::Guide => self.load_guide()?,
@@ -612,7 +634,6 @@ impl ScenarioConfig {
         let field = GuidanceField::new(path, speed, f.k_c, self.path.end_ramp)
             .map_err(core("[fixture]"))?
             .with_pauses(pauses);
-        let fixture = self.build_fixture()?;
         let tracking = TrackingConfig {
             window_m: check_positive("tracking.window", self.tracking.window)?,
             hysteresis_m: check_non_negative("tracking.hysteresis", self.tracking.hysteresis)?,
@@ -647,7 +668,7 @@ impl ScenarioConfig {
             if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
                 warnings.push(format!(
                     "coupling.stiffness = {} N/m sampled at sim.dt = {dt} s is passive on its own only with device.damping above k_r·T/2 = {needed:.3} N·s/m (Colgate); device.damping is {}. The proxy's dissipation may still keep the loop stable: check the energy in the output.",
-                    c.stiffness, d.damping
+                    coupling.stiffness, d.damping
                 ));
             }
         }
@@ -763,6 +784,24 @@ impl ScenarioConfig {
             }
             SpeedKind::Table => SpeedProfile::table(s.s.clone(), s.v.clone()).map_err(core(ctx)),
         }
+    }
+
+    /// The `[fixture]` and `[coupling]` tables alone, validated: what a running session
+    /// needs to change its fixture or gains.
+    pub fn fixture_and_coupling(&self) -> Result<(Fixture, Coupling), SimError> {
+        let c = &self.coupling;
+        check_positive("coupling.stiffness", c.stiffness)?;
+        check_non_negative("coupling.damping", c.damping)?;
+        check_positive("coupling.admittance", c.admittance)?;
+        check_non_negative("coupling.coupling_damping", c.coupling_damping)?;
+        let coupling = Coupling {
+            stiffness: c.stiffness,
+            damping: c.damping,
+            admittance: c.admittance,
+            coupling_damping: c.coupling_damping,
+        };
+        coupling.validate().map_err(core("[coupling]"))?;
+        Ok((self.build_fixture()?, coupling))
     }
 
     fn build_fixture(&self) -> Result<Fixture, SimError> {

@@ -33,11 +33,7 @@ fn every_example_builds_and_runs_without_faults() {
         if path.extension().is_some_and(|e| e == "toml") {
             let mut scenario = ScenarioConfig::from_file(&path).unwrap().build().unwrap();
             let records = scenario.run_to_vec();
-            assert!(
-                records.iter().all(|r| r.fault.is_none()),
-                "{}",
-                path.display()
-            );
+            assert!(records.iter().all(|r| !r.fault), "{}", path.display());
             assert!(
                 records.iter().any(|r| r.vm.norm() > 1e-3),
                 "{}: nothing moved",

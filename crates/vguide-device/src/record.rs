@@ -1,0 +1,239 @@
+//! The one tick record and its one column list, shared by `vguide simulate`'s CSV, the MCAP
+//! state message, `vguide log export` and the session's live snapshot: the same names and
+//! units everywhere.
+
+use vguide_core::path::{Point, Vector};
+
+/// One column: its name, unit and meaning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Column {
+    /// Name, as in the CSV header and the JSON state message.
+    pub name: &'static str,
+    /// SI unit (`"1"` for flags).
+    pub unit: &'static str,
+    /// What it is.
+    pub description: &'static str,
+}
+
+const fn col(name: &'static str, unit: &'static str, description: &'static str) -> Column {
+    Column {
+        name,
+        unit,
+        description,
+    }
+}
+
+/// Number of columns.
+pub const COLUMN_COUNT: usize = 31;
+
+/// Every column, in order.
+pub const COLUMNS: [Column; COLUMN_COUNT] = [
+    col("t", "s", "time since the session started"),
+    col("xm_x", "m", "master (tool tip) position, x"),
+    col("xm_y", "m", "master position, y"),
+    col("xm_z", "m", "master position, z"),
+    col("vm_x", "m/s", "master velocity, x"),
+    col("vm_y", "m/s", "master velocity, y"),
+    col("vm_z", "m/s", "master velocity, z"),
+    col("xp_x", "m", "proxy position, x"),
+    col("xp_y", "m", "proxy position, y"),
+    col("xp_z", "m", "proxy position, z"),
+    col("vp_x", "m/s", "proxy velocity, x"),
+    col("vp_y", "m/s", "proxy velocity, y"),
+    col("vp_z", "m/s", "proxy velocity, z"),
+    col("fcm_x", "N", "force sent to the device, x"),
+    col("fcm_y", "N", "force sent to the device, y"),
+    col("fcm_z", "N", "force sent to the device, z"),
+    col(
+        "fctrl_x",
+        "N",
+        "force the controller asked for (before the supervisor), x",
+    ),
+    col("fctrl_y", "N", "force the controller asked for, y"),
+    col("fctrl_z", "N", "force the controller asked for, z"),
+    col(
+        "fh_x",
+        "N",
+        "hand force where measured or simulated (NaN otherwise), x",
+    ),
+    col("fh_y", "N", "hand force, y"),
+    col("fh_z", "N", "hand force, z"),
+    col("s", "m", "tracked arclength s* of the nearest path point"),
+    col("v_d", "m/s", "desired speed v_d at s*"),
+    col("speed", "m/s", "master speed |v_m|"),
+    col("speed_err", "m/s", "speed error |v_m| - v_d"),
+    col("path_dist", "m", "distance from the tool point to the path"),
+    col(
+        "saturated",
+        "1",
+        "1 where the controller's force limit clipped the force",
+    ),
+    col("fault", "1", "1 once a fault has latched (force is zero)"),
+    col(
+        "period_us",
+        "us",
+        "time since the previous tick (NaN on the first)",
+    ),
+    col(
+        "compute_us",
+        "us",
+        "time this tick took (NaN where not measured)",
+    ),
+];
+
+/// One servo tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord {
+    /// Seconds since the session started.
+    pub t: f64,
+    /// Master position, m.
+    pub xm: Point,
+    /// Master velocity, m/s.
+    pub vm: Vector,
+    /// Proxy position, m.
+    pub xp: Point,
+    /// Proxy velocity, m/s.
+    pub vp: Vector,
+    /// Force sent to the device (after the supervisor), N.
+    pub fcm: Vector,
+    /// Force the controller asked for, N.
+    pub f_requested: Vector,
+    /// Hand force where known (NaN otherwise), N.
+    pub fh: Vector,
+    /// Tracked arclength, m.
+    pub s: f64,
+    /// Desired speed, m/s.
+    pub v_d: f64,
+    /// Distance from the tool point to the path, m.
+    pub path_dist: f64,
+    /// The controller's force limit clipped the force.
+    pub saturated: bool,
+    /// A fault has latched.
+    pub fault: bool,
+    /// Time since the previous tick, µs (NaN on the first).
+    pub period_us: f64,
+    /// Time this tick took, µs (NaN where not measured).
+    pub compute_us: f64,
+}
+
+impl Default for TickRecord {
+    fn default() -> Self {
+        Self::from_values(&[f64::NAN; COLUMN_COUNT])
+    }
+}
+
+fn flag(b: bool) -> f64 {
+    f64::from(u8::from(b))
+}
+
+impl TickRecord {
+    /// Master speed `|v_m|`, m/s.
+    pub fn speed(&self) -> f64 {
+        self.vm.norm()
+    }
+
+    /// The values in [`COLUMNS`] order (flags as 0/1).
+    pub fn values(&self) -> [f64; COLUMN_COUNT] {
+        let v3 = |v: &Vector| [v.x, v.y, v.z];
+        let mut out = [0.0; COLUMN_COUNT];
+        out[0] = self.t;
+        let vectors = [
+            self.xm.coords,
+            self.vm,
+            self.xp.coords,
+            self.vp,
+            self.fcm,
+            self.f_requested,
+            self.fh,
+        ];
+        for (i, v) in vectors.iter().enumerate() {
+            out[1 + 3 * i..4 + 3 * i].copy_from_slice(&v3(v));
+        }
+        let speed = self.speed();
+        out[22..].copy_from_slice(&[
+            self.s,
+            self.v_d,
+            speed,
+            speed - self.v_d,
+            self.path_dist,
+            flag(self.saturated),
+            flag(self.fault),
+            self.period_us,
+            self.compute_us,
+        ]);
+        out
+    }
+
+    /// The record back from [`values`](Self::values) (the derived columns are recomputed).
+    pub fn from_values(v: &[f64; COLUMN_COUNT]) -> Self {
+        let v3 = |i: usize| Vector::new(v[i], v[i + 1], v[i + 2]);
+        Self {
+            t: v[0],
+            xm: v3(1).into(),
+            vm: v3(4),
+            xp: v3(7).into(),
+            vp: v3(10),
+            fcm: v3(13),
+            f_requested: v3(16),
+            fh: v3(19),
+            s: v[22],
+            v_d: v[23],
+            path_dist: v[26],
+            saturated: v[27] != 0.0 && !v[27].is_nan(),
+            fault: v[28] != 0.0 && !v[28].is_nan(),
+            period_us: v[29],
+            compute_us: v[30],
+        }
+    }
+}
+
+/// The index of a column by name.
+pub fn column_index(name: &str) -> Option<usize> {
+    COLUMNS.iter().position(|c| c.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_round_trip_and_derive_speed_error() {
+        let r = TickRecord {
+            t: 1.5,
+            xm: Point::new(1.0, 2.0, 3.0),
+            vm: Vector::new(0.3, 0.4, 0.0),
+            xp: Point::new(4.0, 5.0, 6.0),
+            vp: Vector::new(7.0, 8.0, 9.0),
+            fcm: Vector::new(0.1, 0.2, 0.3),
+            f_requested: Vector::new(0.4, 0.5, 0.6),
+            fh: Vector::new(-1.0, -2.0, -3.0),
+            s: 0.25,
+            v_d: 0.2,
+            path_dist: 0.001,
+            saturated: true,
+            fault: false,
+            period_us: 1000.0,
+            compute_us: f64::NAN,
+        };
+        let v = r.values();
+        assert_eq!(v[column_index("speed").unwrap()], 0.5);
+        assert!((v[column_index("speed_err").unwrap()] - 0.3).abs() < 1e-15);
+        assert_eq!(v[column_index("fctrl_y").unwrap()], 0.5);
+        assert_eq!(v[column_index("fh_z").unwrap()], -3.0);
+        assert_eq!(v[column_index("saturated").unwrap()], 1.0);
+        let back = TickRecord::from_values(&v);
+        assert!(back.compute_us.is_nan());
+        assert_eq!(
+            TickRecord {
+                compute_us: 0.0,
+                ..back
+            },
+            TickRecord {
+                compute_us: 0.0,
+                ..r
+            }
+        );
+        let names: std::collections::HashSet<_> = COLUMNS.iter().map(|c| c.name).collect();
+        assert_eq!(names.len(), COLUMN_COUNT, "column names are unique");
+    }
+}

@@ -1,0 +1,175 @@
+//! The supervisor's limits: [`SafetyConfig`] with its defaults and one validation, and the
+//! `[safety]` table of a scenario file ([`SafetyTable`]), parsed with unknown keys refused.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Limits and timings, each with a sane default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SafetyConfig {
+    /// Force saturation, N; the lower of this and the device's nominal maximum applies.
+    /// Default 3.3.
+    pub max_force_n: f64,
+    /// Largest change of force per second, N/s (an impulse limit). Default 1000 (1 N per
+    /// millisecond).
+    pub max_force_rate_n_per_s: f64,
+    /// Safe engage: the requested force must stay below this, N … Default 0.2.
+    pub engage_threshold_n: f64,
+    /// … for this many ticks in a row … Default 3.
+    pub engage_ticks: u32,
+    /// … before force ramps up from zero over this time, s. Default 0.5.
+    pub engage_ramp_s: f64,
+    /// Watchdog: a sample older than this trips it, ms. Default 30 (and at least two ticks).
+    pub watchdog_ms: f64,
+    /// Device speed above which force is cut, m/s. Default 1.0.
+    pub max_velocity_m_per_s: f64,
+    /// Proxy–master stretch above which force is cut, m. Default 0.03.
+    pub max_stretch_m: f64,
+    /// Timing fault when the mean period exceeds this multiple of the nominal one.
+    /// Default 2.
+    pub timing_factor: f64,
+    /// Ticks the mean period is taken over. Default 100.
+    pub timing_window_ticks: u32,
+    /// Time constant of the running mean of |force| compared with the device's continuous
+    /// force rating, s. Default 2.
+    pub continuous_window_s: f64,
+    /// How far outside the device's workspace the tool may go before force is cut, m.
+    /// Default 0.01.
+    pub workspace_margin_m: f64,
+}
+
+impl Default for SafetyConfig {
+    fn default() -> Self {
+        Self {
+            max_force_n: 3.3,
+            max_force_rate_n_per_s: 1000.0,
+            engage_threshold_n: 0.2,
+            engage_ticks: 3,
+            engage_ramp_s: 0.5,
+            watchdog_ms: 30.0,
+            max_velocity_m_per_s: 1.0,
+            max_stretch_m: 0.03,
+            timing_factor: 2.0,
+            timing_window_ticks: 100,
+            continuous_window_s: 2.0,
+            workspace_margin_m: 0.01,
+        }
+    }
+}
+
+/// A safety configuration value out of range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("safety.{key} = {value}: must be {range}")]
+pub struct SafetyConfigError {
+    /// The key.
+    pub key: &'static str,
+    /// The value.
+    pub value: f64,
+    /// The valid range.
+    pub range: String,
+}
+
+impl SafetyConfig {
+    /// Checks every value for a loop running at `rate_hz`.
+    pub fn validate(&self, rate_hz: f64) -> Result<(), SafetyConfigError> {
+        let positive = |key, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(SafetyConfigError {
+                    key,
+                    value,
+                    range: "finite and > 0".into(),
+                })
+            }
+        };
+        positive("max_force", self.max_force_n)?;
+        positive("max_force_rate", self.max_force_rate_n_per_s)?;
+        positive("engage_threshold", self.engage_threshold_n)?;
+        if !(self.engage_ramp_s.is_finite() && self.engage_ramp_s >= 0.0) {
+            return Err(SafetyConfigError {
+                key: "engage_ramp",
+                value: self.engage_ramp_s,
+                range: "finite and >= 0".into(),
+            });
+        }
+        positive("max_velocity", self.max_velocity_m_per_s)?;
+        positive("max_stretch", self.max_stretch_m)?;
+        positive("continuous_window", self.continuous_window_s)?;
+        if !(self.workspace_margin_m.is_finite() && self.workspace_margin_m >= 0.0) {
+            return Err(SafetyConfigError {
+                key: "workspace_margin",
+                value: self.workspace_margin_m,
+                range: "finite and >= 0".into(),
+            });
+        }
+        let two_ticks_ms = 2000.0 / rate_hz;
+        if !(self.watchdog_ms.is_finite() && self.watchdog_ms >= two_ticks_ms) {
+            return Err(SafetyConfigError {
+                key: "watchdog_ms",
+                value: self.watchdog_ms,
+                range: format!(">= two ticks ({two_ticks_ms} ms at {rate_hz} Hz)"),
+            });
+        }
+        if !(self.timing_factor.is_finite() && self.timing_factor > 1.0) {
+            return Err(SafetyConfigError {
+                key: "timing_factor",
+                value: self.timing_factor,
+                range: "> 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The `[safety]` table of a scenario: every key optional, unknown keys refused. Names are
+/// those of the file (`max_force`, not `max_force_n`); units are SI and in docs/config.md.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetyTable {
+    /// N.
+    pub max_force: Option<f64>,
+    /// N/s.
+    pub max_force_rate: Option<f64>,
+    /// N.
+    pub engage_threshold: Option<f64>,
+    /// Ticks.
+    pub engage_ticks: Option<u32>,
+    /// s.
+    pub engage_ramp: Option<f64>,
+    /// ms.
+    pub watchdog_ms: Option<f64>,
+    /// m/s.
+    pub max_velocity: Option<f64>,
+    /// m.
+    pub max_stretch: Option<f64>,
+    /// Multiple of the nominal period.
+    pub timing_factor: Option<f64>,
+    /// s.
+    pub continuous_window: Option<f64>,
+    /// m.
+    pub workspace_margin: Option<f64>,
+}
+
+impl SafetyTable {
+    /// The limits, with defaults for the keys not given, validated for `rate_hz`.
+    pub fn to_config(&self, rate_hz: f64) -> Result<SafetyConfig, SafetyConfigError> {
+        let d = SafetyConfig::default();
+        let config = SafetyConfig {
+            max_force_n: self.max_force.unwrap_or(d.max_force_n),
+            max_force_rate_n_per_s: self.max_force_rate.unwrap_or(d.max_force_rate_n_per_s),
+            engage_threshold_n: self.engage_threshold.unwrap_or(d.engage_threshold_n),
+            engage_ticks: self.engage_ticks.unwrap_or(d.engage_ticks),
+            engage_ramp_s: self.engage_ramp.unwrap_or(d.engage_ramp_s),
+            watchdog_ms: self.watchdog_ms.unwrap_or(d.watchdog_ms),
+            max_velocity_m_per_s: self.max_velocity.unwrap_or(d.max_velocity_m_per_s),
+            max_stretch_m: self.max_stretch.unwrap_or(d.max_stretch_m),
+            timing_factor: self.timing_factor.unwrap_or(d.timing_factor),
+            continuous_window_s: self.continuous_window.unwrap_or(d.continuous_window_s),
+            workspace_margin_m: self.workspace_margin.unwrap_or(d.workspace_margin_m),
+            ..d
+        };
+        config.validate(rate_hz)?;
+        Ok(config)
+    }
+}

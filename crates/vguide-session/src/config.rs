@@ -1,0 +1,210 @@
+//! The session configuration: options as a front end gives them, parsed and then validated
+//! once into a [`SessionConfig`] whose every value is in range.
+
+use std::path::PathBuf;
+
+use vguide_device::safety::SafetyConfig;
+use vguide_sim::ScenarioConfig;
+use vguide_sim::scenario::{FixtureKind, InputKind, PathKind, SessionTable, SpeedKind};
+
+use crate::backend::BackendKind;
+use crate::error::SessionError;
+
+/// Where the scenario comes from.
+#[derive(Debug, Clone)]
+pub enum ScenarioSource {
+    /// The built-in session: a 5 cm circle at 5 cm/s, passive guidance.
+    Default,
+    /// A scenario file (TOML).
+    File(PathBuf),
+    /// A guide from `vguide demo import`, on the default session's settings.
+    Guide(PathBuf),
+    /// Tables given in code (by a front end or a test); relative file names resolve
+    /// against its `base_dir`.
+    Config(Box<ScenarioConfig>),
+}
+
+/// What a front end asks for; [`SessionOptions::validate`] checks it.
+#[derive(Debug, Clone)]
+pub struct SessionOptions {
+    /// The device backend.
+    pub backend: BackendKind,
+    /// The vendor library (else the backend's environment variable, then the loader path).
+    pub lib: Option<PathBuf>,
+    /// The scenario.
+    pub scenario: ScenarioSource,
+    /// Overrides the scenario's fixture.
+    pub fixture: Option<FixtureKind>,
+    /// Overrides the scenario's speed guidance.
+    pub speed_guidance: Option<bool>,
+    /// Servo rate, Hz (100 to 10000).
+    pub rate_hz: f64,
+    /// Session length, s (`None`: the scenario's `sim.duration`).
+    pub duration_s: Option<f64>,
+    /// Run until stopped (a command or a signal) instead of for a duration.
+    pub until_stopped: bool,
+    /// The MCAP log.
+    pub log: PathBuf,
+    /// Try SCHED_FIFO and CPU pinning.
+    pub realtime: bool,
+    /// Install SIGINT/SIGTERM/SIGHUP handlers that stop the session.
+    pub signals: bool,
+}
+
+impl Default for SessionOptions {
+    fn default() -> Self {
+        Self {
+            backend: BackendKind::Sim,
+            lib: None,
+            scenario: ScenarioSource::Default,
+            fixture: None,
+            speed_guidance: None,
+            rate_hz: 1000.0,
+            duration_s: None,
+            until_stopped: false,
+            log: PathBuf::from("out/session.mcap"),
+            realtime: true,
+            signals: true,
+        }
+    }
+}
+
+/// A validated session.
+#[derive(Debug, Clone)]
+pub struct SessionConfig {
+    /// The device backend.
+    pub backend: BackendKind,
+    /// The vendor library to load, if given.
+    pub lib: Option<PathBuf>,
+    /// The scenario tables, overrides applied.
+    pub scenario: ScenarioConfig,
+    /// Where the scenario came from, for messages and the log.
+    pub origin: String,
+    /// The supervisor's limits.
+    pub safety: SafetyConfig,
+    /// Subject, condition, trial, notes.
+    pub session: SessionTable,
+    /// Servo rate, Hz.
+    pub rate_hz: f64,
+    /// Ticks to run (`None`: until stopped).
+    pub ticks: Option<u64>,
+    /// The MCAP log.
+    pub log: PathBuf,
+    /// Try SCHED_FIFO and CPU pinning.
+    pub realtime: bool,
+    /// Install signal handlers.
+    pub signals: bool,
+}
+
+/// The default session: a 5 cm circle at 5 cm/s, passive guidance, a 0.2 N tangential hand.
+pub fn default_scenario() -> ScenarioConfig {
+    let mut c = ScenarioConfig::default();
+    c.path.kind = PathKind::Circle;
+    c.path.radius = 0.05;
+    c.speed.kind = SpeedKind::Constant;
+    c.speed.value = 0.05;
+    c.fixture.kind = FixtureKind::Passive;
+    c.fixture.k_sv = 20.0;
+    c.fixture.speed_filter_hz = 20.0;
+    c.input.kind = InputKind::Tangent;
+    c.input.magnitude = 0.2;
+    c.initial.position = [0.05, 0.0, 0.0];
+    c.sim.duration = 5.0;
+    c
+}
+
+fn scenario(source: &ScenarioSource) -> Result<(ScenarioConfig, String), SessionError> {
+    Ok(match source {
+        ScenarioSource::Default => (default_scenario(), "the default session".to_string()),
+        ScenarioSource::File(path) => {
+            let origin = path.display().to_string();
+            let config =
+                ScenarioConfig::from_file(path).map_err(|source| SessionError::Scenario {
+                    origin: origin.clone(),
+                    source,
+                })?;
+            (config, origin)
+        }
+        ScenarioSource::Config(config) => ((**config).clone(), "the given scenario".to_string()),
+        ScenarioSource::Guide(path) => {
+            let guide = vguide_demo::Guide::load(path)?;
+            let mut c = default_scenario();
+            c.path.kind = PathKind::Guide;
+            c.path.file = Some(
+                std::fs::canonicalize(path).map_err(|source| SessionError::Io {
+                    what: path.display().to_string(),
+                    source,
+                })?,
+            );
+            c.initial.position = guide.points[0];
+            (c, path.display().to_string())
+        }
+    })
+}
+
+impl SessionOptions {
+    /// Checks every option and the scenario, and builds the session's configuration.
+    /// Nothing is opened or written.
+    pub fn validate(&self) -> Result<SessionConfig, SessionError> {
+        if !(self.rate_hz.is_finite() && (100.0..=10_000.0).contains(&self.rate_hz)) {
+            return Err(SessionError::BadOption {
+                flag: "--rate",
+                value: self.rate_hz.to_string(),
+                range: "between 100 and 10000 Hz".into(),
+            });
+        }
+        if self.lib.is_some() && !self.backend.loads_library() {
+            return Err(SessionError::Conflict(
+                "--lib is for --device openhaptics or forcedimension".into(),
+            ));
+        }
+        let (mut scenario, origin) = scenario(&self.scenario)?;
+        if let Some(kind) = self.fixture {
+            scenario.fixture.kind = kind;
+        }
+        if let Some(on) = self.speed_guidance {
+            scenario.fixture.speed_guidance = on;
+        }
+        let duration = self.duration_s.unwrap_or(scenario.sim.duration);
+        if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
+            return Err(SessionError::BadOption {
+                flag: "--duration",
+                value: duration.to_string(),
+                range: "a positive number of seconds up to 1e6".into(),
+            });
+        }
+        scenario.build().map_err(|source| SessionError::Scenario {
+            origin: origin.clone(),
+            source,
+        })?;
+        let blend = scenario.session.blend;
+        if !(blend.is_finite() && (0.0..=10.0).contains(&blend)) {
+            return Err(SessionError::OutOfRange {
+                key: format!("{origin}: session.blend"),
+                value: blend.to_string(),
+                range: "between 0 and 10 s".into(),
+            });
+        }
+        let safety =
+            scenario
+                .safety
+                .to_config(self.rate_hz)
+                .map_err(|source| SessionError::Safety {
+                    origin: origin.clone(),
+                    source,
+                })?;
+        Ok(SessionConfig {
+            backend: self.backend,
+            lib: self.lib.clone(),
+            session: scenario.session.clone(),
+            scenario,
+            origin,
+            safety,
+            rate_hz: self.rate_hz,
+            ticks: (!self.until_stopped).then(|| (duration * self.rate_hz).round() as u64),
+            log: self.log.clone(),
+            realtime: self.realtime,
+            signals: self.signals,
+        })
+    }
+}

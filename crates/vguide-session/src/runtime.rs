@@ -1,0 +1,383 @@
+//! Starting a session and steering it: [`start`] opens the backend, builds the controller
+//! and the supervisor, starts the MCAP writer and the servo thread, and returns a
+//! [`SessionHandle`].
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use serde_json::json;
+use vguide_core::path::Curve;
+use vguide_device::clock::MonotonicClock;
+use vguide_device::command::LoopCommand;
+use vguide_device::device::HapticDevice;
+use vguide_device::record::TickRecord;
+use vguide_device::servo::{LoopConfig, LoopReport, ServoLoop};
+use vguide_device::snapshot::Snapshot;
+use vguide_device::supervisor::Supervisor;
+use vguide_log::{LogHeader, WriterHandle};
+use vguide_sim::ScenarioConfig;
+use vguide_sim::realtime::SimulatedDevice;
+use vguide_vendor::forcedimension::{DhdApi, DhdDevice};
+use vguide_vendor::openhaptics::{HdApi, HdDevice};
+
+use crate::backend::BackendKind;
+use crate::config::SessionConfig;
+use crate::driver::SessionDevice;
+use crate::error::SessionError;
+use crate::guard::{self, Guard};
+use crate::report::SessionReport;
+
+/// Room for commands between two ticks.
+const COMMAND_CAPACITY: usize = 256;
+/// Room for log events (64 s at 1 kHz) should the writer stall.
+const LOG_CAPACITY: usize = 1 << 16;
+
+type ServoOutcome = (Result<(LoopReport, Vec<String>), String>, Vec<String>);
+
+/// A running session.
+pub struct SessionHandle {
+    snapshot: Arc<Snapshot>,
+    commands: Mutex<rtrb::Producer<LoopCommand>>,
+    stop: Arc<AtomicBool>,
+    scenario: Mutex<ScenarioConfig>,
+    servo: JoinHandle<ServoOutcome>,
+    writer: WriterHandle,
+    config: SessionConfig,
+    notes: Vec<String>,
+    _guard: Guard,
+}
+
+fn spin_clock() -> MonotonicClock {
+    MonotonicClock {
+        spin: Duration::from_micros(50),
+    }
+}
+
+/// The parts a session starts from, for a device of type `D`.
+struct Parts<D> {
+    device: D,
+    controller: vguide_core::controller::Controller,
+    hand_force: Option<Arc<vguide_device::probe::ForceCell>>,
+    notes: Vec<String>,
+}
+
+fn open_sim(
+    config: &SessionConfig,
+) -> Result<Parts<SimulatedDevice<MonotonicClock>>, SessionError> {
+    let scenario = build(config)?;
+    let path = scenario.controller.field().path().clone();
+    let device = SimulatedDevice::new(
+        scenario.device,
+        scenario.input,
+        path,
+        spin_clock(),
+        config.scenario.device.max_force,
+    );
+    Ok(Parts {
+        hand_force: Some(device.hand_force()),
+        device,
+        controller: scenario.controller,
+        notes: Vec::new(),
+    })
+}
+
+fn open_hd(config: &SessionConfig) -> Result<Parts<HdDevice>, SessionError> {
+    let controller = build(config)?.controller;
+    let api = HdApi::load(config.lib.as_deref())?;
+    let note = format!(
+        "openhaptics: {} (found by {})",
+        api.path.display(),
+        api.found_by
+    );
+    Ok(Parts {
+        device: HdDevice::open(api, None)?,
+        controller,
+        hand_force: None,
+        notes: vec![note],
+    })
+}
+
+fn open_dhd(config: &SessionConfig) -> Result<Parts<DhdDevice>, SessionError> {
+    let controller = build(config)?.controller;
+    let api = DhdApi::load(config.lib.as_deref())?;
+    let mut notes = vec![format!(
+        "forcedimension: {} (found by {})",
+        api.path.display(),
+        api.found_by
+    )];
+    // The firmware watchdog cuts force if vguide stops commanding it for 4 periods.
+    let device = DhdDevice::open(api, 0, Some(4.0 / config.rate_hz))?;
+    let info = device.info();
+    notes.push(format!(
+        "forcedimension: {} (type {}); ratings: {}; firmware watchdog: {}",
+        info.name,
+        info.system_type,
+        info.ratings_source,
+        info.watchdog_s
+            .map_or("not available in this SDK".to_string(), |w| format!(
+                "{:.2} ms",
+                w * 1e3
+            ))
+    ));
+    Ok(Parts {
+        device,
+        controller,
+        hand_force: None,
+        notes,
+    })
+}
+
+fn build(config: &SessionConfig) -> Result<vguide_sim::Scenario, SessionError> {
+    config
+        .scenario
+        .build()
+        .map_err(|source| SessionError::Scenario {
+            origin: config.origin.clone(),
+            source,
+        })
+}
+
+/// Starts a session on the configured backend and returns its handle at once.
+pub fn start(config: SessionConfig) -> Result<SessionHandle, SessionError> {
+    match config.backend {
+        BackendKind::Sim => launch(open_sim(&config)?, config),
+        BackendKind::OpenHaptics => launch(open_hd(&config)?, config),
+        BackendKind::ForceDimension => launch(open_dhd(&config)?, config),
+    }
+}
+
+/// Starts a session and waits for its end, calling `on_status` about five times a second
+/// with the newest tick.
+pub fn run(
+    config: SessionConfig,
+    mut on_status: impl FnMut(&TickRecord),
+) -> Result<SessionReport, SessionError> {
+    let handle = start(config)?;
+    while !handle.is_finished() {
+        std::thread::sleep(Duration::from_millis(200));
+        if let Some((record, _)) = handle.snapshot() {
+            on_status(&record);
+        }
+    }
+    handle.wait()
+}
+
+fn log_header<D: HapticDevice>(
+    config: &SessionConfig,
+    device: &D,
+    supervisor: &Supervisor,
+) -> LogHeader {
+    let caps = device.capabilities();
+    let (length, closed) = config
+        .scenario
+        .build()
+        .map(|s| {
+            let path = s.controller.field().path();
+            (path.length(), path.is_closed())
+        })
+        .unwrap_or((f64::NAN, false));
+    let s = &config.session;
+    let config_json = json!({
+        "source": config.origin,
+        "device": config.backend.name(),
+        "rate_hz": config.rate_hz,
+        "ticks": config.ticks,
+        "scenario": serde_json::to_value(&config.scenario).unwrap_or_default(),
+        "safety": serde_json::to_value(config.safety).unwrap_or_default(),
+        "session": serde_json::to_value(s).unwrap_or_default(),
+        "path": { "length": length, "closed": closed },
+        "force_limit_n": supervisor.force_limit(),
+        "capabilities": {
+            "model": caps.model,
+            "nominal_max_force_n": caps.nominal_max_force_n,
+            "continuous_max_force_n": caps.continuous_max_force_n,
+            "nominal_rate_hz": caps.nominal_rate_hz,
+        },
+    });
+    let metadata: BTreeMap<String, String> = [
+        ("vguide_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("device", config.backend.name().to_string()),
+        ("model", caps.model.clone()),
+        ("rate_hz", config.rate_hz.to_string()),
+        ("subject", s.subject.clone()),
+        ("condition", s.condition.clone()),
+        ("trial", s.trial.map_or(String::new(), |t| t.to_string())),
+        ("path_length_m", length.to_string()),
+        ("path_closed", closed.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    LogHeader {
+        config: config_json,
+        metadata,
+    }
+}
+
+fn launch<D: SessionDevice>(
+    parts: Parts<D>,
+    config: SessionConfig,
+) -> Result<SessionHandle, SessionError> {
+    let caps = parts.device.capabilities();
+    let supervisor = Supervisor::new(config.safety, config.rate_hz, caps.nominal_max_force_n)
+        .map_err(|source| SessionError::Safety {
+            origin: config.origin.clone(),
+            source,
+        })?
+        .with_device_limits(caps.continuous_max_force_n, caps.workspace);
+    if let Some(dir) = config.log.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| SessionError::Io {
+            what: format!("creating {}", dir.display()),
+            source,
+        })?;
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let guard = Guard::new(stop.clone(), config.signals)?;
+    let (log_tx, log_rx) = rtrb::RingBuffer::new(LOG_CAPACITY);
+    let writer = vguide_log::spawn_writer(
+        &config.log,
+        log_rx,
+        log_header(&config, &parts.device, &supervisor),
+    )?;
+    let (command_tx, command_rx) = rtrb::RingBuffer::new(COMMAND_CAPACITY);
+    let snapshot = Arc::new(Snapshot::default());
+    let loop_config = LoopConfig {
+        rate_hz: config.rate_hz,
+        ticks: config.ticks,
+        blend_s: config.session.blend,
+        ..LoopConfig::default()
+    };
+    let mut servo = ServoLoop::new(
+        parts.device,
+        parts.controller,
+        supervisor,
+        spin_clock(),
+        loop_config,
+    )
+    .with_log(log_tx)
+    .with_stop(stop.clone())
+    .with_snapshot(snapshot.clone())
+    .with_commands(command_rx);
+    if let Some(cell) = parts.hand_force {
+        servo = servo.with_hand_force(cell);
+    }
+    let (realtime, rate) = (config.realtime, config.rate_hz);
+    let thread = std::thread::Builder::new()
+        .name("vguide-servo".into())
+        .spawn(move || {
+            let warnings = if realtime {
+                let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+                vguide_device::rt::make_current_thread_realtime(80, Some(cpus - 1))
+            } else {
+                Vec::new()
+            };
+            (D::drive(servo, rate), warnings)
+        })
+        .map_err(|source| SessionError::Io {
+            what: "starting the servo thread".into(),
+            source,
+        })?;
+    Ok(SessionHandle {
+        snapshot,
+        commands: Mutex::new(command_tx),
+        stop,
+        scenario: Mutex::new(config.scenario.clone()),
+        servo: thread,
+        writer,
+        config,
+        notes: parts.notes,
+        _guard: guard,
+    })
+}
+
+impl SessionHandle {
+    /// The newest tick and the number of ticks so far (`None` before the first). Lock-free,
+    /// allocation-free, from any thread at any rate.
+    pub fn snapshot(&self) -> Option<(TickRecord, u64)> {
+        self.snapshot.read()
+    }
+
+    /// The snapshot itself, to read from another thread.
+    pub fn snapshot_source(&self) -> Arc<Snapshot> {
+        self.snapshot.clone()
+    }
+
+    /// The session's configuration.
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    /// Lines from opening the backend (which library, which device).
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// Sends a command, applied at the start of the next tick.
+    pub fn send(&self, command: LoopCommand) -> Result<(), SessionError> {
+        let mut tx = self
+            .commands
+            .lock()
+            .map_err(|_| SessionError::CommandsFull)?;
+        tx.push(command).map_err(|_| SessionError::CommandsFull)
+    }
+
+    /// Changes the fixture or coupling tables of the scenario (kind, gains), validates them
+    /// and sends the new fixture and coupling to the loop, which blends to them (bumpless).
+    /// A change that does not validate is refused with the key and range, and the session
+    /// goes on untouched.
+    pub fn update(&self, change: impl FnOnce(&mut ScenarioConfig)) -> Result<(), SessionError> {
+        let mut current = self
+            .scenario
+            .lock()
+            .map_err(|_| SessionError::CommandsFull)?;
+        let mut next = current.clone();
+        change(&mut next);
+        let (fixture, coupling) =
+            next.fixture_and_coupling()
+                .map_err(|source| SessionError::Scenario {
+                    origin: "the change".into(),
+                    source,
+                })?;
+        self.send(LoopCommand::SetFixture(fixture))?;
+        self.send(LoopCommand::SetCoupling(coupling))?;
+        *current = next;
+        Ok(())
+    }
+
+    /// Asks the loop to stop (zero force, device disabled).
+    pub fn stop(&self) {
+        self.stop.store(true, Ordering::SeqCst);
+    }
+
+    /// True once the servo thread has ended.
+    pub fn is_finished(&self) -> bool {
+        self.servo.is_finished()
+    }
+
+    /// Waits for the session to end, closes the log and reports.
+    pub fn wait(self) -> Result<SessionReport, SessionError> {
+        let joined = self.servo.join();
+        let messages = self.writer.finish();
+        let (outcome, warnings) = joined.map_err(|_| {
+            SessionError::Conflict(format!(
+                "the servo thread panicked: force output stopped with it; the log {} was closed",
+                self.config.log.display()
+            ))
+        })?;
+        let (servo, backend_notes) = outcome.map_err(SessionError::Conflict)?;
+        let mut notes = self.notes;
+        notes.extend(warnings);
+        notes.extend(backend_notes);
+        Ok(SessionReport {
+            servo,
+            rate_hz: self.config.rate_hz,
+            log: self.config.log.clone(),
+            messages: messages?,
+            notes,
+            panicked: guard::panicked(),
+        })
+    }
+}
