@@ -8,6 +8,7 @@
 pub mod error;
 pub mod guide;
 pub mod import;
+pub mod pipeline;
 pub mod smooth;
 pub mod synth;
 
