@@ -210,6 +210,45 @@ impl Controller {
         }
     }
 
+    /// The semi-implicit proxy update for the tick: `x_p⁺ = x_p + T·ẋ_p(k_r (x_m − x_p⁺))`,
+    /// solved exactly per axis of the frame (δ_d, complement) frozen for the tick. Returns
+    /// the coupling force on the device and the proxy's new position and velocity.
+    fn proxy_step(
+        &self,
+        master: &MasterSample,
+        x_p: &Point,
+        field: &FieldSample,
+        dt_s: f64,
+    ) -> (Vector, Point, Vector) {
+        let k_r = self.coupling.stiffness;
+        let stretch = master.position - x_p;
+        let law = self
+            .fixture
+            .proxy_law(
+                &self.coupling,
+                field,
+                &(stretch * k_r),
+                self.proxy_speed_estimate,
+            )
+            .unwrap_or(crate::fixture::ProxyLaw {
+                parallel_gain: 0.0,
+                perpendicular_gain: 0.0,
+                parallel_bias: 0.0,
+            });
+        let d = field.direction.as_ref();
+        let e_par = stretch.dot(d);
+        let e_perp = stretch - d * e_par;
+        let a_par = dt_s * k_r * law.parallel_gain;
+        let a_perp = dt_s * k_r * law.perpendicular_gain;
+        let step_par = (a_par * e_par + dt_s * law.parallel_bias) / (1.0 + a_par);
+        let step = d * step_par + e_perp * (a_perp / (1.0 + a_perp));
+        let x_next = x_p + step;
+        let v_next = step / dt_s;
+        let force = (x_next - master.position) * k_r
+            + (v_next - master.velocity) * self.coupling.coupling_damping;
+        (force, x_next, v_next)
+    }
+
     /// Runs one servo tick of period `dt_s` seconds for the master state read at its start.
     pub fn tick(&mut self, master: &MasterSample, dt_s: f64) -> TickOutput {
         if self.fault.is_some() {
@@ -260,35 +299,7 @@ impl Controller {
             if let Some(force) = self.fixture.direct_force(&field, &master.velocity) {
                 (force, master.position, master.velocity)
             } else {
-                let k_r = self.coupling.stiffness;
-                let stretch = master.position - x_p;
-                let law = self
-                    .fixture
-                    .proxy_law(
-                        &self.coupling,
-                        &field,
-                        &(stretch * k_r),
-                        self.proxy_speed_estimate,
-                    )
-                    .unwrap_or(crate::fixture::ProxyLaw {
-                        parallel_gain: 0.0,
-                        perpendicular_gain: 0.0,
-                        parallel_bias: 0.0,
-                    });
-                // Semi-implicit: x_p⁺ = x_p + T·ẋ_p(k_r (x_m − x_p⁺)), solved exactly per axis
-                // of the frame (δ_d, complement) frozen for the tick.
-                let d = field.direction.as_ref();
-                let e_par = stretch.dot(d);
-                let e_perp = stretch - d * e_par;
-                let a_par = dt_s * k_r * law.parallel_gain;
-                let a_perp = dt_s * k_r * law.perpendicular_gain;
-                let step_par = (a_par * e_par + dt_s * law.parallel_bias) / (1.0 + a_par);
-                let step = d * step_par + e_perp * (a_perp / (1.0 + a_perp));
-                let x_next = x_p + step;
-                let v_next = step / dt_s;
-                let force = (x_next - master.position) * k_r
-                    + (v_next - master.velocity) * self.coupling.coupling_damping;
-                (force, x_next, v_next)
+                self.proxy_step(master, &x_p, &field, dt_s)
             };
 
         if !all_finite(&raw_force) {

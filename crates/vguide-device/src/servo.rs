@@ -260,22 +260,8 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         }
     }
 
-    /// One tick at the clock's present. Allocation-free.
-    pub fn tick(&mut self) -> TickRecord {
-        let now = self.clock.now();
-        let t = now.saturating_sub(self.start).as_secs_f64();
-        let period = self
-            .last_tick
-            .map_or(Duration::ZERO, |last| now.saturating_sub(last));
-        self.last_tick = Some(now);
-        let nominal = 1.0 / self.config.rate_hz;
-        let dt = if period.is_zero() {
-            nominal
-        } else {
-            period.as_secs_f64().min(0.1)
-        };
-
-        self.apply_commands(t);
+    /// Reads the device; on an error, the last good sample stands (the watchdog decides).
+    fn read_master(&mut self, t: f64, dt: f64) -> MasterSample {
         match self.device.read() {
             Ok(sample) => {
                 let velocity = match sample.velocity {
@@ -296,10 +282,29 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             }
             Err(e) => self.device_error(&e, t),
         }
-        let master = MasterSample {
+        MasterSample {
             position: self.last_position_read,
             velocity: self.velocity_estimate,
+        }
+    }
+
+    /// One tick at the clock's present. Allocation-free.
+    pub fn tick(&mut self) -> TickRecord {
+        let now = self.clock.now();
+        let t = now.saturating_sub(self.start).as_secs_f64();
+        let period = self
+            .last_tick
+            .map_or(Duration::ZERO, |last| now.saturating_sub(last));
+        self.last_tick = Some(now);
+        let nominal = 1.0 / self.config.rate_hz;
+        let dt = if period.is_zero() {
+            nominal
+        } else {
+            period.as_secs_f64().min(0.1)
         };
+
+        self.apply_commands(t);
+        let master = self.read_master(t, dt);
         let out = self.controller.tick(&master, dt);
         let requested = self.bumpless.apply(out.force, dt);
         if let Some(cause) = out.fault {

@@ -130,6 +130,9 @@ pub struct SupervisorOutput {
     pub engaged_now: bool,
 }
 
+/// A supervisor check: the fault to latch, if the tick must be cut.
+pub type Check = fn(&mut Supervisor, &SupervisorInput) -> Option<SafetyFault>;
+
 /// The generic safety layers.
 #[derive(Debug, Clone)]
 pub struct Supervisor {
@@ -256,7 +259,9 @@ impl Supervisor {
         self.ticks = 0;
     }
 
-    /// One tick.
+    /// One tick: the checks in [`Supervisor::CHECKS`] order, the first that fails latches
+    /// its fault and commands zero; otherwise the request is shaped (saturation, safe
+    /// engage, impulse limit).
     pub fn step(&mut self, input: &SupervisorInput) -> SupervisorOutput {
         let zero = |new_fault| SupervisorOutput {
             force: Vector::zeros(),
@@ -267,61 +272,78 @@ impl Supervisor {
             self.last_force = Vector::zeros();
             return zero(None);
         }
-        let finite = |v: &Vector| v.iter().all(|c| c.is_finite());
-        if !finite(&input.requested) {
-            return zero(self.latch(SafetyFault::NonFinite {
-                what: "requested force",
-            }));
-        }
-        if !finite(&input.velocity) {
-            return zero(self.latch(SafetyFault::NonFinite {
-                what: "device velocity",
-            }));
-        }
-        if !input.stretch_m.is_finite() {
-            return zero(self.latch(SafetyFault::NonFinite {
-                what: "proxy stretch",
-            }));
-        }
-        let age_ms = input.now.saturating_sub(input.sample_time).as_secs_f64() * 1e3;
-        if age_ms > self.config.watchdog_ms {
-            return zero(self.latch(SafetyFault::Watchdog {
-                age_ms,
-                limit_ms: self.config.watchdog_ms,
-            }));
-        }
-        if !finite(&input.position.coords) {
-            return zero(self.latch(SafetyFault::NonFinite {
-                what: "device position",
-            }));
-        }
-        if let Some(w) = &self.workspace {
-            let m = self.config.workspace_margin_m;
-            for axis in 0..3 {
-                let p = input.position[axis];
-                if p < w.min[axis] - m || p > w.max[axis] + m {
-                    return zero(self.latch(SafetyFault::Workspace {
-                        axis,
-                        position_mm: p * 1e3,
-                        min_mm: w.min[axis] * 1e3,
-                        max_mm: w.max[axis] * 1e3,
-                    }));
-                }
+        for (_, check) in Self::CHECKS {
+            if let Some(fault) = check(self, input) {
+                return zero(self.latch(fault));
             }
         }
+        self.shape(input)
+    }
+
+    /// The checks, in the order they run: a bad number first (nothing after it can be
+    /// trusted), then staleness, then where and how fast the device is, then the loop's own
+    /// timing.
+    pub const CHECKS: [(&'static str, Check); 6] = [
+        ("non-finite inputs", Self::check_finite),
+        ("watchdog", Self::check_watchdog),
+        ("workspace", Self::check_workspace),
+        ("velocity", Self::check_velocity),
+        ("stretch", Self::check_stretch),
+        ("timing", Self::check_timing),
+    ];
+
+    fn check_finite(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
+        let finite = |v: &Vector| v.iter().all(|c| c.is_finite());
+        let what = if !finite(&input.requested) {
+            "requested force"
+        } else if !finite(&input.velocity) {
+            "device velocity"
+        } else if !input.stretch_m.is_finite() {
+            "proxy stretch"
+        } else if !finite(&input.position.coords) {
+            "device position"
+        } else {
+            return None;
+        };
+        Some(SafetyFault::NonFinite { what })
+    }
+
+    fn check_watchdog(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
+        let age_ms = input.now.saturating_sub(input.sample_time).as_secs_f64() * 1e3;
+        (age_ms > self.config.watchdog_ms).then_some(SafetyFault::Watchdog {
+            age_ms,
+            limit_ms: self.config.watchdog_ms,
+        })
+    }
+
+    fn check_workspace(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
+        let w = self.workspace.as_ref()?;
+        let m = self.config.workspace_margin_m;
+        (0..3).find_map(|axis| {
+            let p = input.position[axis];
+            (p < w.min[axis] - m || p > w.max[axis] + m).then_some(SafetyFault::Workspace {
+                axis,
+                position_mm: p * 1e3,
+                min_mm: w.min[axis] * 1e3,
+                max_mm: w.max[axis] * 1e3,
+            })
+        })
+    }
+
+    fn check_velocity(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
         let speed = input.velocity.norm();
-        if speed > self.config.max_velocity_m_per_s {
-            return zero(self.latch(SafetyFault::Velocity {
-                speed,
-                limit: self.config.max_velocity_m_per_s,
-            }));
-        }
-        if input.stretch_m > self.config.max_stretch_m {
-            return zero(self.latch(SafetyFault::Stretch {
-                stretch_mm: input.stretch_m * 1e3,
-                limit_mm: self.config.max_stretch_m * 1e3,
-            }));
-        }
+        let limit = self.config.max_velocity_m_per_s;
+        (speed > limit).then_some(SafetyFault::Velocity { speed, limit })
+    }
+
+    fn check_stretch(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
+        (input.stretch_m > self.config.max_stretch_m).then_some(SafetyFault::Stretch {
+            stretch_mm: input.stretch_m * 1e3,
+            limit_mm: self.config.max_stretch_m * 1e3,
+        })
+    }
+
+    fn check_timing(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
         let period = input.period.as_secs_f64();
         if self.ticks > 0 {
             // Exponential mean over about `timing_window_ticks` periods.
@@ -330,16 +352,49 @@ impl Supervisor {
         }
         self.ticks += 1;
         let limit = self.config.timing_factor * self.nominal_period_s;
-        if self.ticks > u64::from(self.config.timing_window_ticks) && self.mean_period_s > limit {
-            return zero(self.latch(SafetyFault::Timing {
-                mean_ms: self.mean_period_s * 1e3,
-                nominal_ms: self.nominal_period_s * 1e3,
-                factor: self.config.timing_factor,
-            }));
-        }
+        let warmed_up = self.ticks > u64::from(self.config.timing_window_ticks);
+        (warmed_up && self.mean_period_s > limit).then_some(SafetyFault::Timing {
+            mean_ms: self.mean_period_s * 1e3,
+            nominal_ms: self.nominal_period_s * 1e3,
+            factor: self.config.timing_factor,
+        })
+    }
 
-        // Saturate, keeping the direction; at the continuous rating while the running mean
-        // of |force| is above it (the motors' thermal budget).
+    /// The engage scale for a request of magnitude `n` over a tick of `dt`, and whether the
+    /// ramp finished on this tick.
+    fn engage_scale(&mut self, n: f64, dt: f64) -> (f64, bool) {
+        match self.engage {
+            Engage::WaitingForLowForce(count) => {
+                let count = if n < self.config.engage_threshold_n {
+                    count + 1
+                } else {
+                    0
+                };
+                self.engage = if count >= self.config.engage_ticks {
+                    Engage::Ramping(0.0)
+                } else {
+                    Engage::WaitingForLowForce(count)
+                };
+                (0.0, false)
+            }
+            Engage::Ramping(elapsed) => {
+                let elapsed = elapsed + dt;
+                if elapsed >= self.config.engage_ramp_s {
+                    self.engage = Engage::Engaged;
+                    (1.0, true)
+                } else {
+                    self.engage = Engage::Ramping(elapsed);
+                    (elapsed / self.config.engage_ramp_s, false)
+                }
+            }
+            Engage::Engaged => (1.0, false),
+        }
+    }
+
+    /// Saturation (at the continuous rating while the running mean of |force| is above it:
+    /// the motors' thermal budget), safe engage, then the impulse limit.
+    fn shape(&mut self, input: &SupervisorInput) -> SupervisorOutput {
+        let period = input.period.as_secs_f64();
         let dt = if period > 0.0 {
             period
         } else {
@@ -355,36 +410,8 @@ impl Supervisor {
         if n > limit_n {
             force *= limit_n / n;
         }
-        let mut engaged_now = false;
-        let scale = match self.engage {
-            Engage::WaitingForLowForce(count) => {
-                let count = if n < self.config.engage_threshold_n {
-                    count + 1
-                } else {
-                    0
-                };
-                self.engage = if count >= self.config.engage_ticks {
-                    Engage::Ramping(0.0)
-                } else {
-                    Engage::WaitingForLowForce(count)
-                };
-                0.0
-            }
-            Engage::Ramping(elapsed) => {
-                let elapsed = elapsed + dt;
-                if elapsed >= self.config.engage_ramp_s {
-                    self.engage = Engage::Engaged;
-                    engaged_now = true;
-                    1.0
-                } else {
-                    self.engage = Engage::Ramping(elapsed);
-                    elapsed / self.config.engage_ramp_s
-                }
-            }
-            Engage::Engaged => 1.0,
-        };
+        let (scale, engaged_now) = self.engage_scale(n, dt);
         force *= scale;
-        // Force-rate (impulse) limit.
         let step = force - self.last_force;
         let max_step = self.config.max_force_rate_n_per_s * dt;
         let step_norm = step.norm();
