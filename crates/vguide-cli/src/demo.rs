@@ -7,8 +7,6 @@ use clap::{Args, Subcommand, ValueEnum};
 use vguide_demo::import::{Units, build_guide, read_demonstration};
 use vguide_demo::{Guide, ImportOptions, Shape, SynthOptions, synthesise};
 
-use crate::plot::{self, Panel, Series};
-
 /// `vguide demo …`
 #[derive(Subcommand)]
 pub enum Command {
@@ -198,68 +196,9 @@ fn inspect(a: &InspectArgs) -> Result<()> {
         }
     }
     if let Some(path) = &a.plot {
-        plot_guide(path, &guide).with_context(|| format!("plotting {}", path.display()))?;
+        vguide_report::guide::guide_figure(path, &guide)?;
     }
     Ok(())
-}
-
-fn plot_guide(path: &std::path::Path, guide: &Guide) -> Result<()> {
-    let step = (guide.s.len() / 5000).max(1);
-    let projection = |a: usize, b: usize| -> Vec<(f64, f64)> {
-        guide
-            .points
-            .iter()
-            .step_by(step)
-            .map(|p| (p[a] * 1e3, p[b] * 1e3))
-            .collect()
-    };
-    let pause_points = |a: usize, b: usize| -> Vec<(f64, f64)> {
-        guide
-            .pauses
-            .iter()
-            .map(|p| {
-                let k = guide.s.partition_point(|&x| x < p.s).min(guide.s.len() - 1);
-                (guide.points[k][a] * 1e3, guide.points[k][b] * 1e3)
-            })
-            .collect()
-    };
-    let view = |title: &str, a: usize, b: usize, xa: &str, ya: &str| Panel {
-        title: title.into(),
-        x_label: format!("{xa} (mm)"),
-        y_label: format!("{ya} (mm)"),
-        series: vec![
-            Series::solid("path", projection(a, b), plot::BLUE),
-            Series::markers("pauses", pause_points(a, b), plot::RED),
-        ],
-        legend_lower_right: false,
-    };
-    let speed: Vec<(f64, f64)> = guide
-        .s
-        .iter()
-        .zip(&guide.speed)
-        .step_by(step)
-        .map(|(&s, &v)| (s, v))
-        .collect();
-    let pauses: Vec<(f64, f64)> = guide.pauses.iter().map(|p| (p.s, 0.0)).collect();
-    plot::draw_grid(
-        path,
-        &[
-            view("top (x-y)", 0, 1, "x", "y"),
-            view("front (x-z)", 0, 2, "x", "z"),
-            view("side (y-z)", 1, 2, "y", "z"),
-            Panel {
-                title: "speed profile".into(),
-                x_label: "arclength s (m)".into(),
-                y_label: "speed (m/s)".into(),
-                series: vec![
-                    Series::solid("demonstrated v(s)", speed, plot::BLUE),
-                    Series::markers("pauses", pauses, plot::RED),
-                ],
-                legend_lower_right: true,
-            },
-        ],
-        2,
-    )
 }
 
 fn synth(a: &SynthArgs) -> Result<()> {

@@ -6,7 +6,7 @@ mod demo;
 mod devices;
 mod experiment;
 mod log;
-mod plot;
+mod progress;
 mod reproduce;
 mod run;
 mod simulate;

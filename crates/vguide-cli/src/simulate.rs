@@ -6,8 +6,6 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use vguide_sim::{COLUMNS, Record, ScenarioConfig};
 
-use crate::plot::{self, Panel, Series};
-
 /// Options of `vguide simulate`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -80,42 +78,10 @@ pub fn run(args: &Args) -> Result<()> {
         eprintln!("warning: fault latched at t = {t:.4} s: {fault}; force was zero from then on");
     }
     if let Some(path) = &args.plot {
-        plot_run(path, &kept).with_context(|| format!("plotting {}", path.display()))?;
+        vguide_report::run::run_figure(path, &kept)?;
     }
     if !args.quiet {
         eprintln!("wrote {} ticks to {}", ticks, args.out.display());
     }
     Ok(())
-}
-
-fn plot_run(path: &std::path::Path, records: &[Record]) -> Result<()> {
-    let step = (records.len() / 4000).max(1);
-    let pick = |f: &dyn Fn(&Record) -> f64| -> Vec<(f64, f64)> {
-        records.iter().step_by(step).map(|r| (r.t, f(r))).collect()
-    };
-    plot::draw(
-        path,
-        &[
-            Panel {
-                title: "Speed".into(),
-                x_label: "time (s)".into(),
-                y_label: "speed (m/s)".into(),
-                series: vec![
-                    Series::solid("master |v_m|", pick(&|r| r.vm.norm()), plot::BLUE),
-                    Series::dashed("desired v_d", pick(&|r| r.v_d), plot::GREY),
-                ],
-                legend_lower_right: false,
-            },
-            Panel {
-                title: "Force".into(),
-                x_label: "time (s)".into(),
-                y_label: "force (N)".into(),
-                series: vec![
-                    Series::solid("commanded |f_cm|", pick(&|r| r.fcm.norm()), plot::ORANGE),
-                    Series::dashed("hand |f_h|", pick(&|r| r.fh.norm()), plot::GREEN),
-                ],
-                legend_lower_right: false,
-            },
-        ],
-    )
 }

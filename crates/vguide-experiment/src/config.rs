@@ -311,3 +311,33 @@ pub fn base_dir(config_path: Option<&FsPath>) -> PathBuf {
         .map(FsPath::to_path_buf)
         .unwrap_or_default()
 }
+
+/// The config table from `path` (or the defaults) with each `KEY=VALUE` of `sets` applied
+/// through [`set_key`]; a value that is not a finite number is refused with the item.
+pub fn load_with_overrides(
+    path: Option<&FsPath>,
+    sets: &[String],
+) -> Result<toml::Table, ExperimentError> {
+    let mut table = match path {
+        Some(path) => ExperimentConfig::from_file(path)?.1,
+        None => ExperimentConfig::default_table(),
+    };
+    for item in sets {
+        let bad = |message: String| ExperimentError::Option {
+            name: "--set",
+            value: item.clone(),
+            range: message,
+        };
+        let (key, value) = item
+            .split_once('=')
+            .ok_or_else(|| bad("KEY=VALUE".into()))?;
+        let v = value
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(format!("KEY=VALUE with a finite number, not `{value}`")))?;
+        set_key(&mut table, key.trim(), v)?;
+    }
+    Ok(table)
+}

@@ -56,6 +56,63 @@ pub struct ExperimentSpec {
     pub traced_subjects: usize,
 }
 
+/// What a front end gives to make an [`ExperimentSpec`].
+#[derive(Debug, Clone)]
+pub struct SpecOptions {
+    /// Which test.
+    pub kind: ExperimentKind,
+    /// The config file, if any (named in errors; `<defaults and --set>` otherwise).
+    pub config_file: Option<PathBuf>,
+    /// Virtual subjects.
+    pub subjects: usize,
+    /// Trials per condition.
+    pub trials: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Test 3's guide.
+    pub guide: Option<PathBuf>,
+    /// Output directory.
+    pub out: PathBuf,
+}
+
+impl ExperimentSpec {
+    /// Validates the table and the options, then creates the output directory.
+    pub fn new(options: &SpecOptions, table: toml::Table) -> Result<Self, ExperimentError> {
+        let origin = options
+            .config_file
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("<defaults and --set>"));
+        let config = ExperimentConfig::from_table(table, &origin)?;
+        if let Some(g) = &options.guide {
+            let bad = |range: &str| ExperimentError::Option {
+                name: "--guide",
+                value: g.display().to_string(),
+                range: range.into(),
+            };
+            if options.kind != ExperimentKind::Trajectory {
+                return Err(bad("given only for the trajectory experiment"));
+            }
+            if !g.is_file() {
+                return Err(bad("an existing guide file"));
+            }
+        }
+        std::fs::create_dir_all(&options.out).map_err(|source| ExperimentError::Io {
+            path: options.out.clone(),
+            source,
+        })?;
+        Ok(ExperimentSpec {
+            kind: options.kind,
+            config,
+            subjects: options.subjects,
+            trials: options.trials,
+            seed: options.seed,
+            guide: options.guide.clone(),
+            work_dir: options.out.clone(),
+            traced_subjects: 1,
+        })
+    }
+}
+
 /// One row of `results.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialRow {

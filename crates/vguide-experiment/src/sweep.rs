@@ -120,3 +120,169 @@ pub fn run_sweep(
     }
     Ok(points)
 }
+
+/// A condition's statistics at a grid point, where the point ran.
+pub fn condition<'a>(p: &'a SweepPoint, name: &str) -> Option<&'a ConditionSummary> {
+    p.summary
+        .as_ref()
+        .ok()
+        .and_then(|s| s.iter().find(|c| c.condition == name))
+}
+
+/// The guided condition a sweep's heat map and ranking show: `name` where given (it must
+/// be one of the experiment's guided conditions), else the first with speed guidance.
+pub fn focus_condition(
+    kind: crate::ExperimentKind,
+    name: Option<&str>,
+) -> Result<&'static str, ExperimentError> {
+    let guided: Vec<&'static str> = kind
+        .conditions()
+        .iter()
+        .map(|c| c.name())
+        .filter(|n| *n != "freehand")
+        .collect();
+    match name {
+        Some(name) => {
+            guided
+                .iter()
+                .find(|c| **c == name)
+                .copied()
+                .ok_or_else(|| ExperimentError::Option {
+                    name: "--condition",
+                    value: name.to_string(),
+                    range: format!(
+                        "one of the {} experiment's guided conditions: {}",
+                        kind.name(),
+                        guided.join(", ")
+                    ),
+                })
+        }
+        None => Ok(kind
+            .conditions()
+            .iter()
+            .find(|c| c.speed_guidance)
+            .map_or("freehand", |c| c.name())),
+    }
+}
+
+fn csv_row(p: &SweepPoint, name: &str) -> Option<Vec<String>> {
+    let mut row: Vec<String> = p.values.iter().map(|v| v.to_string()).collect();
+    row.push(name.to_string());
+    match (&p.summary, condition(p, name)) {
+        (Ok(_), Some(c)) => {
+            let d = c.vs_freehand;
+            row.extend([
+                c.subject_mean_err.mean.to_string(),
+                c.subject_mean_err.lo.to_string(),
+                c.subject_mean_err.hi.to_string(),
+                d.map(|d| d.mean.to_string()).unwrap_or_default(),
+                d.map(|d| d.lo.to_string()).unwrap_or_default(),
+                d.map(|d| d.hi.to_string()).unwrap_or_default(),
+                c.incomplete.to_string(),
+                String::new(),
+            ]);
+        }
+        (Err(e), _) => {
+            row.extend(std::iter::repeat_n(String::new(), 7));
+            row.push(e.clone());
+        }
+        (Ok(_), None) => return None,
+    }
+    Some(row)
+}
+
+/// Writes `sweep.csv`: one row per grid point and guided condition, the axes' values
+/// first, then mean Err with its interval, the paired difference from freehand with its
+/// interval, incomplete trials, and the error of a point whose config was invalid.
+pub fn write_csv(
+    path: &std::path::Path,
+    axes: &[Axis],
+    points: &[SweepPoint],
+    conditions: &[&str],
+) -> Result<(), ExperimentError> {
+    let csv_err = |source| ExperimentError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+    let mut header: Vec<String> = axes.iter().map(|a| a.key.clone()).collect();
+    header.extend(
+        [
+            "condition",
+            "mean_err",
+            "ci_lo",
+            "ci_hi",
+            "vs_freehand",
+            "vs_freehand_lo",
+            "vs_freehand_hi",
+            "incomplete",
+            "error",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header).map_err(csv_err)?;
+    for p in points {
+        for row in conditions.iter().filter_map(|name| csv_row(p, name)) {
+            w.write_record(&row).map_err(csv_err)?;
+        }
+    }
+    w.flush().map_err(|source| ExperimentError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The ranking `vguide sweep` prints: the five best grid points of `focus` by mean Err
+/// (complete points only), each with its verdict against freehand, and a closing count.
+pub fn ranking(axes: &[Axis], points: &[SweepPoint], focus: &str) -> Vec<String> {
+    let mut ranked: Vec<(&SweepPoint, &ConditionSummary)> = points
+        .iter()
+        .filter_map(|p| condition(p, focus).map(|c| (p, c)))
+        .filter(|(_, c)| c.incomplete == 0)
+        .collect();
+    ranked.sort_by(|a, b| {
+        a.1.subject_mean_err
+            .mean
+            .total_cmp(&b.1.subject_mean_err.mean)
+    });
+    let label = |p: &SweepPoint| {
+        axes.iter()
+            .zip(&p.values)
+            .map(|(a, v)| format!("{}={v:.4}", a.key))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let mut out = vec![format!(
+        "{focus}: grid points ranked by mean Err (10⁻³ m²/s), best first:"
+    )];
+    for (p, c) in ranked.iter().take(5) {
+        let verdict = c.vs_freehand.map_or("", |d| {
+            d.side().word(
+                "beats freehand",
+                "worse than freehand",
+                "no clear difference from freehand",
+            )
+        });
+        out.push(format!(
+            "  {}  Err {:.3} [{:.3}, {:.3}]  {verdict}",
+            label(p),
+            c.subject_mean_err.mean * 1e3,
+            c.subject_mean_err.lo * 1e3,
+            c.subject_mean_err.hi * 1e3
+        ));
+    }
+    let failed = points.iter().filter(|p| p.summary.is_err()).count();
+    let unstable = points
+        .iter()
+        .filter(|p| condition(p, focus).is_some_and(|c| c.incomplete > 0))
+        .count();
+    let good = ranked
+        .iter()
+        .filter(|(_, c)| c.vs_freehand.is_some_and(|d| d.below_zero()))
+        .count();
+    out.push(format!(
+        "{good} of {} grid points beat freehand (interval below zero); {unstable} had incomplete trials (timeouts or faults); {failed} were invalid configs.",
+        points.len()
+    ));
+    out
+}

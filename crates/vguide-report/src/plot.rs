@@ -4,12 +4,21 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{Context, Result, anyhow};
+use crate::error::ReportError;
+
+type Result<T> = std::result::Result<T, ReportError>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
+
+fn plot_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
+    ReportError::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -116,16 +125,12 @@ pub fn draw_grid(path: &Path, panels: &[Panel], columns: usize) -> Result<()> {
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if is_svg {
         let root = SVGBackend::new(path, size).into_drawing_area();
-        draw_on(&root, panels, (rows, columns))?;
-        root.present()
-            .map_err(|e| anyhow!("{e}"))
-            .with_context(|| format!("writing {}", path.display()))?;
+        draw_on(path, &root, panels, (rows, columns))?;
+        root.present().map_err(|e| plot_error(path, e))?;
     } else {
         let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw_on(&root, panels, (rows, columns))?;
-        root.present()
-            .map_err(|e| anyhow!("{e}"))
-            .with_context(|| format!("writing {}", path.display()))?;
+        draw_on(path, &root, panels, (rows, columns))?;
+        root.present().map_err(|e| plot_error(path, e))?;
     }
     Ok(())
 }
@@ -151,6 +156,7 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
 }
 
 fn draw_on<DB: DrawingBackend>(
+    path: &Path,
     root: &DrawingArea<DB, Shift>,
     panels: &[Panel],
     grid: (usize, usize),
@@ -158,7 +164,7 @@ fn draw_on<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing failed: {e}");
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| plot_error(path, e);
     root.fill(&WHITE).map_err(err)?;
     let areas = root.split_evenly(grid);
     for (panel, area) in panels.iter().zip(areas.iter()) {
@@ -260,7 +266,7 @@ pub fn heat_map(
         (60 * ny as u32 + 160).max(420),
     );
     let root = BitMapBackend::new(path, size).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| anyhow!("drawing failed: {e}");
+    let err = |e: DrawingAreaErrorKind<_>| plot_error(path, e);
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -321,8 +327,6 @@ pub fn heat_map(
                 .map_err(err)?;
         }
     }
-    root.present()
-        .map_err(|e| anyhow!("{e}"))
-        .with_context(|| format!("writing {}", path.display()))?;
+    root.present().map_err(|e| plot_error(path, e))?;
     Ok(())
 }

@@ -1,0 +1,50 @@
+//! A sweep from start to files: run the experiment at every grid point, write
+//! `sweep.csv`, draw `sweep.png`, and rank the points.
+
+use std::path::PathBuf;
+
+use vguide_experiment::ExperimentSpec;
+use vguide_experiment::sweep::{self, Axis, SweepPoint, focus_condition};
+
+use crate::error::ReportError;
+use crate::study_figures::sweep_figure;
+
+/// What a sweep wrote.
+pub struct Sweep {
+    /// Every grid point.
+    pub points: Vec<SweepPoint>,
+    /// The ranking of the focus condition, as lines.
+    pub ranking: Vec<String>,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+}
+
+/// Runs `spec` over `axes` (from `vguide_experiment::sweep::parse_axis`), the heat map and
+/// ranking showing `condition` (default: the first with speed guidance).
+pub fn run_sweep(
+    spec: &ExperimentSpec,
+    table: &toml::Table,
+    axes: &[Axis],
+    condition: Option<&str>,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Sweep, ReportError> {
+    let focus = focus_condition(spec.kind, condition)?;
+    let points = sweep::run_sweep(spec, table, axes, threads, progress)?;
+    let conditions: Vec<&str> = spec
+        .kind
+        .conditions()
+        .iter()
+        .map(|c| c.name())
+        .filter(|n| *n != "freehand")
+        .collect();
+    let csv = spec.work_dir.join("sweep.csv");
+    sweep::write_csv(&csv, axes, &points, &conditions)?;
+    let png = spec.work_dir.join("sweep.png");
+    sweep_figure(&png, axes, &points, focus)?;
+    Ok(Sweep {
+        ranking: sweep::ranking(axes, &points, focus),
+        points,
+        written: vec![csv, png],
+    })
+}
