@@ -97,6 +97,23 @@ fn a_five_second_session_runs_at_1khz_and_logs_every_tick() {
         (read["last_ns"].as_u64().unwrap() - read["first_ns"].as_u64().unwrap()) as f64 / 1e9;
     assert!((span_s - 4.999).abs() < 0.01, "{span_s}");
 
+    let names = check_summary_and_export(&dir, &log);
+    check_structured_log(&read, &names);
+    // The summary reports eq. 23 and the speed error from the log itself.
+    let summary = vguide()
+        .args(["log", "summary", log.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&summary.stdout);
+    assert!(
+        text.contains("Err (eq. 23)") && text.contains("|v| - v_d mean"),
+        "{text}"
+    );
+}
+
+/// `log summary --json` counts every tick; `log export` writes exactly `simulate`'s columns,
+/// with the simulated hand's 0.2 N and the speed columns consistent. Returns the columns.
+fn check_summary_and_export(dir: &Path, log: &Path) -> Vec<String> {
     // Our own reader agrees, and exports the simulate columns.
     let summary = vguide()
         .args(["log", "summary", log.to_str().unwrap(), "--json"])
@@ -164,7 +181,7 @@ fn a_five_second_session_runs_at_1khz_and_logs_every_tick() {
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    let names: Vec<&str> = header.split(',').collect();
+    let names: Vec<String> = header.split(',').map(String::from).collect();
     let at = |name: &str| row[names.iter().position(|c| *c == name).unwrap()];
     let hand = (at("fh_x").powi(2) + at("fh_y").powi(2) + at("fh_z").powi(2)).sqrt();
     assert!((hand - 0.2).abs() < 1e-9, "hand force {hand} N");
@@ -173,6 +190,12 @@ fn a_five_second_session_runs_at_1khz_and_logs_every_tick() {
         (at("speed") - speed).abs() < 1e-9 && (at("speed_err") - (speed - at("v_d"))).abs() < 1e-9
     );
 
+    names
+}
+
+/// What the Python package reads: the metadata record, the config as JSON with the
+/// scenario's tables, and every channel's schema with properties.
+fn check_structured_log(read: &serde_json::Value, names: &[String]) {
     // The structured parts, read by the Python package: metadata, config JSON, schemas.
     assert_eq!(read["metadata"]["device"], "sim", "{read}");
     assert_eq!(read["metadata"]["rate_hz"], "1000");
@@ -198,17 +221,6 @@ fn a_five_second_session_runs_at_1khz_and_logs_every_tick() {
         );
     }
     assert_eq!(read["schema_properties"]["vguide.State"], names.len());
-
-    // The summary reports eq. 23 and the speed error from the log itself.
-    let summary = vguide()
-        .args(["log", "summary", log.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&summary.stdout);
-    assert!(
-        text.contains("Err (eq. 23)") && text.contains("|v| - v_d mean"),
-        "{text}"
-    );
 }
 
 #[test]

@@ -195,21 +195,8 @@ impl Leg {
     }
 }
 
-/// Makes a synthetic demonstration.
-pub fn synthesise(options: &SynthOptions) -> Result<Synthetic, DemoError> {
-    check_positive("--size", options.size)?;
-    check_positive("--rate", options.rate_hz)?;
-    check_positive("--speed", options.speed)?;
-    check_non_negative("--noise-mm", options.noise_m)?;
-    check_non_negative("--ramp", options.ramp_s)?;
-    let shape = Polyline::new(options.shape.points(options.size), false).map_err(|e| {
-        DemoError::Option {
-            name: "--shape",
-            value: format!("{:?}", options.shape),
-            range: e.to_string(),
-        }
-    })?;
-    let length = shape.length();
+/// The pauses sorted by arclength, each checked to lie strictly inside the path.
+fn checked_pauses(options: &SynthOptions, length: f64) -> Result<Vec<(f64, f64)>, DemoError> {
     let mut pauses = options.pauses.clone();
     pauses.sort_by(|a, b| a.0.total_cmp(&b.0));
     for &(s, dwell) in &pauses {
@@ -222,10 +209,15 @@ pub fn synthesise(options: &SynthOptions) -> Result<Synthetic, DemoError> {
         }
         check_non_negative("--pause dwell", dwell)?;
     }
-    // Legs between the start, the pauses and the end, with a hold at each pause.
-    let mut phases: Vec<(f64, f64, Leg)> = Vec::new(); // (start, end, leg); a hold is a leg of length 0
+    Ok(pauses)
+}
+
+/// The motion's phases: legs between the start, the pauses and the end, with a hold (a leg
+/// of length 0) at each pause, as (start time, end time, leg).
+fn phases(options: &SynthOptions, length: f64, pauses: &[(f64, f64)]) -> Vec<(f64, f64, Leg)> {
+    let mut phases = Vec::new();
     let (mut s0, mut t0) = (0.0, 0.0);
-    for &(s, dwell) in &pauses {
+    for &(s, dwell) in pauses {
         let leg = Leg::new(s0, s - s0, options.speed, options.ramp_s);
         let end = t0 + leg.duration;
         phases.push((t0, end, leg));
@@ -241,8 +233,28 @@ pub fn synthesise(options: &SynthOptions) -> Result<Synthetic, DemoError> {
         s0 = s;
     }
     let last = Leg::new(s0, length - s0, options.speed, options.ramp_s);
-    let duration = t0 + last.duration;
-    phases.push((t0, duration, last));
+    phases.push((t0, t0 + last.duration, last));
+    phases
+}
+
+/// Makes a synthetic demonstration.
+pub fn synthesise(options: &SynthOptions) -> Result<Synthetic, DemoError> {
+    check_positive("--size", options.size)?;
+    check_positive("--rate", options.rate_hz)?;
+    check_positive("--speed", options.speed)?;
+    check_non_negative("--noise-mm", options.noise_m)?;
+    check_non_negative("--ramp", options.ramp_s)?;
+    let shape = Polyline::new(options.shape.points(options.size), false).map_err(|e| {
+        DemoError::Option {
+            name: "--shape",
+            value: format!("{:?}", options.shape),
+            range: e.to_string(),
+        }
+    })?;
+    let length = shape.length();
+    let pauses = checked_pauses(options, length)?;
+    let phases = phases(options, length, &pauses);
+    let duration = phases.last().map_or(0.0, |ph| ph.1);
     let s_at = |t: f64| {
         let k = phases.partition_point(|ph| ph.1 < t).min(phases.len() - 1);
         let (start, _, leg) = &phases[k];

@@ -291,6 +291,70 @@ fn build(
 type Templates = Vec<Vec<(Scenario, Scenario)>>;
 type BlockOutput = (Vec<TrialRow>, Vec<Trace>);
 
+/// A block's subject: its operator drawn from the population with the block's seeds.
+fn block_operator(
+    spec: &ExperimentSpec,
+    first: &Scenario,
+    block: &Block,
+) -> Result<Operator, ExperimentError> {
+    let subject_seed = stream_seed(spec.seed, &[1, block.subject as u64]);
+    let noise_seed = stream_seed(
+        spec.seed,
+        &[2, block.subject as u64, block.condition_index as u64],
+    );
+    let path = first.controller.field().path();
+    let mean_speed = match spec.kind {
+        ExperimentKind::Circle => protocol::CIRCLE_MEAN_SPEED,
+        _ => mean_speed(first.controller.field().speed_profile(), path.length()),
+    };
+    let sim_error = |source| ExperimentError::Sim {
+        context: format!("subject {}", block.subject + 1),
+        source,
+    };
+    let params = spec
+        .config
+        .operator
+        .draw(mean_speed, subject_seed)
+        .map_err(sim_error)?;
+    Operator::new(
+        params,
+        path,
+        first.dt,
+        spec.config.protocol.bin_length,
+        first.controller.tracker().config(),
+        noise_seed,
+    )
+    .map_err(sim_error)
+}
+
+/// Laps per trial: several on the circle, one elsewhere.
+fn laps(spec: &ExperimentSpec) -> usize {
+    match spec.kind {
+        ExperimentKind::Circle => spec.config.protocol.circle_laps,
+        _ => 1,
+    }
+}
+
+/// A trial's time limit: `timeout_factor` times the time at the profile's mean speed, + 2 s.
+fn timeout_for(spec: &ExperimentSpec, template: &Scenario) -> f64 {
+    let profile = template.controller.field().speed_profile();
+    let l = template.controller.field().path().length();
+    spec.config.protocol.timeout_factor * laps(spec) as f64 * l
+        / crate::mean_speed(profile, l).max(1e-3)
+        + 2.0
+}
+
+/// The index of a trial's target: the circle's profile is drawn per trial, the same for
+/// every condition (paired).
+fn target_index(spec: &ExperimentSpec, targets: &[Target], subject: usize, trial: usize) -> usize {
+    if targets.len() <= 1 {
+        return 0;
+    }
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(stream_seed(spec.seed, &[3, subject as u64, trial as u64]));
+    rng.random_range(0..targets.len())
+}
+
 fn run_block(
     spec: &ExperimentSpec,
     conditions: &[Condition],
@@ -300,58 +364,17 @@ fn run_block(
     trial_done: &dyn Fn(),
 ) -> Result<BlockOutput, ExperimentError> {
     let condition = conditions[block.condition_index];
-    let subject_seed = stream_seed(spec.seed, &[1, block.subject as u64]);
-    let noise_seed = stream_seed(
-        spec.seed,
-        &[2, block.subject as u64, block.condition_index as u64],
-    );
-    let first = &templates[block.condition_index][0].0;
-    let path = first.controller.field().path().clone();
-    let mean_speed = match spec.kind {
-        ExperimentKind::Circle => protocol::CIRCLE_MEAN_SPEED,
-        _ => mean_speed(first.controller.field().speed_profile(), path.length()),
-    };
-    let params = spec
-        .config
-        .operator
-        .draw(mean_speed, subject_seed)
-        .map_err(|source| ExperimentError::Sim {
-            context: format!("subject {}", block.subject + 1),
-            source,
-        })?;
-    let mut operator = Operator::new(
-        params,
-        &path,
-        first.dt,
-        spec.config.protocol.bin_length,
-        first.controller.tracker().config(),
-        noise_seed,
-    )
-    .map_err(|source| ExperimentError::Sim {
-        context: format!("subject {}", block.subject + 1),
-        source,
-    })?;
-    let laps = match spec.kind {
-        ExperimentKind::Circle => spec.config.protocol.circle_laps,
-        _ => 1,
-    };
-    let timeout_for = |template: &Scenario| {
-        let profile = template.controller.field().speed_profile();
-        let l = template.controller.field().path().length();
-        spec.config.protocol.timeout_factor * laps as f64 * l
-            / crate::mean_speed(profile, l).max(1e-3)
-            + 2.0
-    };
+    let (_, neutral) = &templates[block.condition_index][0];
+    let mut operator = block_operator(spec, &templates[block.condition_index][0].0, block)?;
 
     // Familiarisation on the fixture's neutral form: the operator learns its resistance.
     for _ in 0..spec.config.protocol.familiarisation_passes {
-        let (_, neutral) = &templates[block.condition_index][0];
         let target = neutral.controller.field().speed_profile().clone();
         let setup = trial::TrialSetup {
             template: neutral,
             target: &target,
             laps: 1,
-            timeout: timeout_for(neutral),
+            timeout: timeout_for(spec, neutral),
             lesson: PassLesson::Familiarise,
         };
         trial::run_trial(&setup, &mut operator, None);
@@ -361,16 +384,7 @@ fn run_block(
     let mut rows = Vec::with_capacity(spec.trials);
     let mut traces = Vec::new();
     for trial in 0..spec.trials {
-        // The circle's profile is drawn per trial, the same for every condition (paired).
-        let target_index = if targets.len() > 1 {
-            let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(
-                spec.seed,
-                &[3, block.subject as u64, trial as u64],
-            ));
-            rng.random_range(0..targets.len())
-        } else {
-            0
-        };
+        let target_index = target_index(spec, targets, block.subject, trial);
         if spec.kind == ExperimentKind::Circle {
             // A new, unknown profile: the operator starts again from its own speed.
             operator.reset_belief();
@@ -385,23 +399,24 @@ fn run_block(
         let setup = trial::TrialSetup {
             template,
             target: &target,
-            laps,
-            timeout: timeout_for(template),
+            laps: laps(spec),
+            timeout: timeout_for(spec, template),
             lesson,
         };
         let mut samples = Vec::new();
         let metrics = trial::run_trial(&setup, &mut operator, traced.then_some(&mut samples));
+        let (subject, name) = (block.subject + 1, condition.name());
         rows.push(TrialRow {
-            subject: block.subject + 1,
-            condition: condition.name(),
+            subject,
+            condition: name,
             trial: trial + 1,
             profile: targets[target_index].label.clone(),
             metrics,
         });
         if traced {
             traces.push(Trace {
-                subject: block.subject + 1,
-                condition: condition.name(),
+                subject,
+                condition: name,
                 trial: trial + 1,
                 samples,
             });

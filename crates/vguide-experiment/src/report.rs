@@ -224,7 +224,7 @@ pub fn summary_markdown(
     );
     let _ = writeln!(
         s,
-        "Err is SPEC §7's speed-matching error, ∫|v_d(s) − v_u(s)| ds{}. Intervals are percentile-bootstrap 95% intervals over subjects ({} resamples).\n",
+        "Err is the paper's speed-matching error (eq. 23; docs/method.md), ∫|v_d(s) − v_u(s)| ds{}. Intervals are percentile-bootstrap 95% intervals over subjects ({} resamples).\n",
         if outcome.kind == ExperimentKind::Circle {
             ", per lap"
         } else {
@@ -234,6 +234,20 @@ pub fn summary_markdown(
     );
     let _ = writeln!(s, "## Table II\n");
     s.push_str(&table_ii(summary));
+    paired_section(&mut s, summary);
+    learning_section(&mut s, summary);
+    if outcome.kind == ExperimentKind::Circle {
+        convergence_section(&mut s, summary);
+    }
+    let incomplete: usize = summary.iter().map(|c| c.incomplete).sum();
+    let _ = writeln!(
+        s,
+        "\n{incomplete} trial(s) did not complete (timeout or a latched fault)."
+    );
+    s
+}
+
+fn paired_section(s: &mut String, summary: &[ConditionSummary]) {
     let _ = writeln!(s, "\n## Paired comparison with freehand\n");
     let _ = writeln!(
         s,
@@ -263,6 +277,9 @@ pub fn summary_markdown(
             );
         }
     }
+}
+
+fn learning_section(s: &mut String, summary: &[ConditionSummary]) {
     let _ = writeln!(s, "\n## Learning over trials\n");
     let _ = writeln!(
         s,
@@ -286,33 +303,28 @@ pub fn summary_markdown(
             trend
         );
     }
-    if outcome.kind == ExperimentKind::Circle {
-        let _ = writeln!(s, "\n## Within-trial convergence\n");
-        let _ = writeln!(
-            s,
-            "Per trial: Err of the last lap minus Err of the first; the operator starts every trial from its own speed.\n"
-        );
-        let _ = writeln!(
-            s,
-            "| Condition | Last − first lap (10⁻³ m²/s) | 95% CI | Mean last/first ratio |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|");
-        for c in summary {
-            let d = &c.within_trial_change;
-            let _ = writeln!(
-                s,
-                "| {} | {:+.2} | {} | {:.2} |",
-                c.condition,
-                d.mean * 1e3,
-                ci(d, 1e3),
-                c.within_trial_ratio
-            );
-        }
-    }
-    let incomplete: usize = summary.iter().map(|c| c.incomplete).sum();
+}
+
+fn convergence_section(s: &mut String, summary: &[ConditionSummary]) {
+    let _ = writeln!(s, "\n## Within-trial convergence\n");
     let _ = writeln!(
         s,
-        "\n{incomplete} trial(s) did not complete (timeout or a latched fault)."
+        "Per trial: Err of the last lap minus Err of the first; the operator starts every trial from its own speed.\n"
     );
-    s
+    let _ = writeln!(
+        s,
+        "| Condition | Last − first lap (10⁻³ m²/s) | 95% CI | Mean last/first ratio |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|");
+    for c in summary {
+        let d = &c.within_trial_change;
+        let _ = writeln!(
+            s,
+            "| {} | {:+.2} | {} | {:.2} |",
+            c.condition,
+            d.mean * 1e3,
+            ci(d, 1e3),
+            c.within_trial_ratio
+        );
+    }
 }

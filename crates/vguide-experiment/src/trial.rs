@@ -63,19 +63,69 @@ pub struct TrialSetup<'a> {
 /// Arclength before an open path's end at which a trial counts as finished, m.
 pub const END_TOLERANCE_M: f64 = 0.002;
 
-/// Runs one trial from rest at the path's start; appends a trace when `trace` is given.
-pub fn run_trial(
-    setup: &TrialSetup<'_>,
-    operator: &mut Operator,
-    mut trace: Option<&mut Vec<TraceSample>>,
-) -> TrialMetrics {
-    let mut scenario = setup.template.clone();
-    let dt = scenario.dt;
-    let path = scenario.controller.field().path().clone();
-    let length = path.length();
-    let closed = path.is_closed();
+/// The running measures of a trial.
+#[derive(Default)]
+struct Measures {
+    err: f64,
+    lap_err: f64,
+    first_lap: Option<f64>,
+    last_lap: f64,
+    sq_speed_err: f64,
+    dev_sum: f64,
+    dev_max: f64,
+    laps_done: usize,
+    last_progress: f64,
+}
+
+impl Measures {
+    /// One tick: eq. 23 over forward progress, the squared speed error, the deviation.
+    fn push(&mut self, progress: f64, speed: f64, v_d: f64, deviation: f64) {
+        let ds = (progress - self.last_progress).max(0.0);
+        self.last_progress = self.last_progress.max(progress);
+        self.lap_err += (v_d - speed).abs() * ds;
+        self.sq_speed_err += (speed - v_d).powi(2);
+        self.dev_sum += deviation;
+        self.dev_max = self.dev_max.max(deviation);
+    }
+
+    /// Closes a lap.
+    fn end_lap(&mut self) {
+        self.laps_done += 1;
+        self.first_lap.get_or_insert(self.lap_err);
+        self.last_lap = self.lap_err;
+        self.err += self.lap_err;
+        self.lap_err = 0.0;
+    }
+
+    /// The trial's metrics. An open path counts as one lap, as does a closed one timed out
+    /// inside its first lap (the partial lap is reported).
+    fn finish(mut self, closed: bool, ticks: usize, dt: f64, completed: bool) -> TrialMetrics {
+        if !closed || self.laps_done == 0 {
+            self.err = self.lap_err;
+            self.first_lap = Some(self.lap_err);
+            self.last_lap = self.lap_err;
+            self.laps_done = 1;
+        }
+        let n = ticks.max(1) as f64;
+        TrialMetrics {
+            err: self.err / self.laps_done as f64,
+            rms_speed_err: (self.sq_speed_err / n).sqrt(),
+            mean_path_dev: self.dev_sum / n,
+            max_path_dev: self.dev_max,
+            duration: ticks as f64 * dt,
+            completed,
+            err_first_lap: self.first_lap.unwrap_or(0.0),
+            err_last_lap: self.last_lap,
+        }
+    }
+}
+
+/// The trial's scenario: the template with the device at rest at the path's start, its
+/// mass including the operator's hand.
+fn trial_scenario(template: &Scenario, operator: &Operator) -> Scenario {
+    let mut scenario = template.clone();
+    let start = scenario.controller.field().path().point(0.0);
     let base = *scenario.device.params();
-    let start = path.point(0.0);
     scenario.device = SimDevice::new(
         DeviceParams {
             mass: base.mass + operator.params().hand_mass,
@@ -85,30 +135,35 @@ pub fn run_trial(
         Vector::zeros(),
     )
     .expect("a valid device with a hand's non-negative mass added is valid");
-    operator.start_pass(&path, &start);
+    scenario
+}
 
+/// Runs one trial from rest at the path's start; appends a trace when `trace` is given.
+pub fn run_trial(
+    setup: &TrialSetup<'_>,
+    operator: &mut Operator,
+    mut trace: Option<&mut Vec<TraceSample>>,
+) -> TrialMetrics {
+    let mut scenario = trial_scenario(setup.template, operator);
+    let dt = scenario.dt;
+    let path = scenario.controller.field().path().clone();
+    let (length, closed) = (path.length(), path.is_closed());
+    operator.start_pass(&path, &path.point(0.0));
     let goal = if closed {
         length * setup.laps as f64
     } else {
         length - END_TOLERANCE_M
     };
     let max_ticks = (setup.timeout / dt).ceil() as usize;
-    let (mut err, mut lap_err, mut first_lap, mut last_lap) = (0.0, 0.0, None, 0.0);
-    let (mut sq_speed_err, mut dev_sum, mut dev_max) = (0.0, 0.0, 0.0f64);
-    let mut laps_done = 0usize;
-    let mut last_progress = 0.0;
-    let mut ticks = 0usize;
-    let mut completed = false;
-    let mut faulted = false;
+    let mut m = Measures::default();
+    let (mut ticks, mut completed, mut faulted) = (0usize, false, false);
     while ticks < max_ticks {
         let master = MasterSample {
             position: scenario.device.position(),
             velocity: scenario.device.velocity(),
         };
         let out = scenario.controller.tick(&master, dt);
-        if out.fault.is_some() {
-            faulted = true;
-        }
+        faulted |= out.fault.is_some();
         let hand = operator.force(&path, &master.position, &master.velocity, &out.force);
         scenario
             .device
@@ -116,16 +171,9 @@ pub fn run_trial(
         ticks += 1;
 
         let progress = operator.progress();
-        let s_here = path.wrap(progress);
-        let v_d = setup.target.at(s_here);
+        let v_d = setup.target.at(path.wrap(progress));
         let speed = master.velocity.norm();
-        let ds = (progress - last_progress).max(0.0);
-        last_progress = last_progress.max(progress);
-        lap_err += (v_d - speed).abs() * ds;
-        sq_speed_err += (speed - v_d).powi(2);
-        let dev = out.field.correction.norm();
-        dev_sum += dev;
-        dev_max = dev_max.max(dev);
+        m.push(progress, speed, v_d, out.field.correction.norm());
         if let Some(buf) = trace.as_deref_mut() {
             if ticks % TRACE_EVERY == 0 {
                 buf.push(TraceSample {
@@ -136,43 +184,20 @@ pub fn run_trial(
                 });
             }
         }
-        if closed && last_progress >= length * (laps_done + 1) as f64 {
-            laps_done += 1;
-            first_lap.get_or_insert(lap_err);
-            last_lap = lap_err;
-            err += lap_err;
-            lap_err = 0.0;
+        if closed && m.last_progress >= length * (m.laps_done + 1) as f64 {
+            m.end_lap();
             operator.end_pass(setup.lesson);
         }
         if faulted {
             break;
         }
-        if last_progress >= goal {
+        if m.last_progress >= goal {
             completed = true;
             break;
         }
     }
     if !closed {
-        err = lap_err;
-        first_lap = Some(lap_err);
-        last_lap = lap_err;
         operator.end_pass(setup.lesson);
-    } else if laps_done == 0 {
-        // Timed out inside the first lap: report the partial lap.
-        err = lap_err;
-        first_lap = Some(lap_err);
-        last_lap = lap_err;
-        laps_done = 1;
     }
-    let n = ticks.max(1) as f64;
-    TrialMetrics {
-        err: err / laps_done.max(1) as f64,
-        rms_speed_err: (sq_speed_err / n).sqrt(),
-        mean_path_dev: dev_sum / n,
-        max_path_dev: dev_max,
-        duration: ticks as f64 * dt,
-        completed: completed && !faulted,
-        err_first_lap: first_lap.unwrap_or(0.0),
-        err_last_lap: last_lap,
-    }
+    m.finish(closed, ticks, dt, completed && !faulted)
 }

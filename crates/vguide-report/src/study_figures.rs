@@ -5,7 +5,7 @@ use std::path::Path;
 
 use vguide_experiment::report::ConditionSummary;
 use vguide_experiment::sweep::{Axis, SweepPoint, condition};
-use vguide_experiment::{ExperimentKind, ExperimentOutcome};
+use vguide_experiment::{ExperimentKind, ExperimentOutcome, Trace};
 
 use crate::error::ReportError;
 use crate::plot::{self, BLUE, GREEN, GREY, ORANGE, Panel, RED, Series};
@@ -21,12 +21,21 @@ pub fn figures(
     summary: &[ConditionSummary],
 ) -> Result<(), ReportError> {
     let trials = summary.first().map(|c| c.trials).unwrap_or(0);
-    let trace = |cond: &str, trial: usize| {
-        outcome
-            .traces
-            .iter()
-            .find(|t| t.subject == 1 && t.condition == cond && t.trial == trial)
-    };
+    fig4(out, outcome, trials)?;
+    fig5(out, outcome, summary, trials)?;
+    learning_curves(out, outcome, trials)
+}
+
+/// Subject 1's trace of `condition`, trial `trial`.
+fn trace<'a>(outcome: &'a ExperimentOutcome, condition: &str, trial: usize) -> Option<&'a Trace> {
+    outcome
+        .traces
+        .iter()
+        .find(|t| t.subject == 1 && t.condition == condition && t.trial == trial)
+}
+
+fn fig4(out: &Path, outcome: &ExperimentOutcome, trials: usize) -> Result<(), ReportError> {
+    let trace = |c: &str, k: usize| trace(outcome, c, k);
     // Fig. 4 style: v_d(x) and v_u(x), first and last trial, one panel per condition.
     let mut panels = Vec::new();
     for c in &outcome.conditions {
@@ -63,6 +72,16 @@ pub fn figures(
     let fig4 = out.join("fig4_speed_vs_position.png");
     plot::draw_grid(&fig4, &panels, 2)?;
 
+    Ok(())
+}
+
+fn fig5(
+    out: &Path,
+    outcome: &ExperimentOutcome,
+    summary: &[ConditionSummary],
+    trials: usize,
+) -> Result<(), ReportError> {
+    let trace = |c: &str, k: usize| trace(outcome, c, k);
     // Fig. 5 style: speed against time over the target, and the error against time, for
     // freehand and the guided condition with the lowest mean Err (last trial).
     let best = summary
@@ -130,6 +149,14 @@ pub fn figures(
         ],
     )?;
 
+    Ok(())
+}
+
+fn learning_curves(
+    out: &Path,
+    outcome: &ExperimentOutcome,
+    trials: usize,
+) -> Result<(), ReportError> {
     // Learning curves: mean Err by trial per condition.
     let curves = outcome
         .conditions

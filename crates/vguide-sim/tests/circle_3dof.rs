@@ -20,22 +20,10 @@ fn passive_fixture_holds_the_tangent_follower_on_a_circle_at_the_fixed_point_spe
         ..PassiveParams::TABLE_I
     };
     let (desired, hand) = (0.1, 0.2);
-    let field = GuidanceField::new(
-        circle.clone().into(),
-        SpeedProfile::constant(desired).unwrap(),
-        50.0,
-        0.0,
-    )
-    .unwrap();
-    let controller = Controller::new(
-        field,
-        Fixture::Passive(params),
-        Coupling::TABLE_I,
-        ForceLimit::new(3.3).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap();
+    let controller = vguide_testkit::ControllerBuilder::on(circle.clone().into())
+        .speed(desired)
+        .end_ramp(0.0)
+        .build();
     // Start on the circle, 2 mm outside it, at rest.
     let start = circle.point(0.0) + (circle.point(0.0) - center) * (0.002 / radius);
     let dt = 1e-3;
@@ -62,7 +50,6 @@ fn passive_fixture_holds_the_tangent_follower_on_a_circle_at_the_fixed_point_spe
     // Distance travelled along the path, unwrapped, to find the end of the first lap.
     let mut travelled = 0.0;
     let mut first_lap_end = None;
-    let mut last_lap_start = None;
     for w in records.windows(2) {
         let mut ds = w[1].s - w[0].s;
         if ds < -lap / 2.0 {
@@ -90,7 +77,6 @@ fn passive_fixture_holds_the_tangent_follower_on_a_circle_at_the_fixed_point_spe
         if r.t >= t_end - 2.0 {
             speed_sum += r.vm.norm();
             n += 1;
-            last_lap_start.get_or_insert(r.t);
         }
     }
     assert!(
