@@ -3,7 +3,8 @@
 
 use std::time::Duration;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
+use vguide_core::range::{Range, check};
 use vguide_device::clock::{Clock, MonotonicClock};
 use vguide_device::stats::{Histogram, Percentiles};
 
@@ -50,12 +51,8 @@ fn bare_loop(rate: f64, ticks: u64, realtime: bool) -> Percentiles {
 
 /// Runs both loops and prints the p99 period error of each and their ratio.
 pub fn run(args: &Args) -> Result<()> {
-    if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 600.0) {
-        bail!("--seconds {}: must be in (0, 600]", args.seconds);
-    }
-    if !(args.rate.is_finite() && (100.0..=10_000.0).contains(&args.rate)) {
-        bail!("--rate {}: must be between 100 and 10000 Hz", args.rate);
-    }
+    check("--seconds", args.seconds, Range::Closed(0.01, 600.0))?;
+    check("--rate", args.rate, Range::Closed(100.0, 10_000.0))?;
     let ticks = (args.seconds * args.rate).round() as u64;
     eprintln!(
         "bare clock_nanosleep loop: {} ticks at {} Hz …",

@@ -4,7 +4,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
+use vguide_core::range::{Range, check};
 use vguide_session::BackendKind;
 use vguide_session::backend::probe;
 
@@ -27,9 +28,7 @@ pub struct Args {
 
 /// Lists the backends. Exits 0 whether or not any library is installed.
 pub fn run(args: &Args) -> Result<()> {
-    if !(args.seconds.is_finite() && (0.1..=60.0).contains(&args.seconds)) {
-        bail!("--seconds {}: must be between 0.1 and 60", args.seconds);
-    }
+    check("--seconds", args.seconds, Range::Closed(0.1, 60.0))?;
     let check = args.check.then_some(args.seconds);
     let mut found = 0;
     for backend in BackendKind::ALL {

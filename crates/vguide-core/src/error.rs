@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::range::Range;
+
 /// A parameter given to a core constructor or checked setter is out of range.
 ///
 /// `name` is the parameter's name as the user knows it (for example `k_tau`), so that a
@@ -35,41 +37,30 @@ pub enum CoreError {
 /// Result alias for core constructors.
 pub type CoreResult<T> = Result<T, CoreError>;
 
+fn in_range(name: &'static str, value: f64, range: Range) -> CoreResult<f64> {
+    crate::range::check(name, value, range).map_err(|_| CoreError::OutOfRange {
+        name,
+        value,
+        range: range.fixed_words().unwrap_or("in range"),
+    })
+}
+
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive(name: &'static str, value: f64) -> CoreResult<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(CoreError::OutOfRange {
-            name,
-            value,
-            range: "finite and > 0",
-        })
-    }
+    in_range(name, value, Range::Positive)
 }
 
 /// Checks that `value` is finite and not negative.
 pub(crate) fn non_negative(name: &'static str, value: f64) -> CoreResult<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(CoreError::OutOfRange {
-            name,
-            value,
-            range: "finite and >= 0",
-        })
-    }
+    in_range(name, value, Range::NonNegative)
 }
 
 /// Checks that `value` is finite.
 pub(crate) fn finite(name: &'static str, value: f64) -> CoreResult<f64> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(CoreError::OutOfRange {
-            name,
-            value,
-            range: "finite",
-        })
-    }
+    in_range(name, value, Range::Finite)
+}
+
+/// Checks that `value` is in (0, 1].
+pub(crate) fn unit_interval(name: &'static str, value: f64) -> CoreResult<f64> {
+    in_range(name, value, Range::UnitInterval)
 }

@@ -103,13 +103,7 @@ impl PassiveParams {
     pub fn validate(&self) -> CoreResult<()> {
         positive("k_v", self.k_v)?;
         non_negative("k_sv", self.k_sv)?;
-        if !(self.k_tau.is_finite() && self.k_tau > 0.0 && self.k_tau <= 1.0) {
-            return Err(CoreError::OutOfRange {
-                name: "k_tau",
-                value: self.k_tau,
-                range: "in (0, 1]",
-            });
-        }
+        crate::error::unit_interval("k_tau", self.k_tau)?;
         positive("k_delta_min", self.k_delta_min)?;
         positive("k_delta_max", self.k_delta_max)?;
         if self.k_delta_max < self.k_delta_min {

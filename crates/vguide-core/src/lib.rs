@@ -15,6 +15,7 @@ pub mod fixture;
 pub mod limits;
 pub mod path;
 pub mod pause;
+pub mod range;
 pub mod speed;
 pub mod tracking;
 

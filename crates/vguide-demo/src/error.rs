@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use thiserror::Error;
+use vguide_core::range::{Range, check};
 
 /// What went wrong, with the file and line where there is one.
 #[derive(Debug, Error)]
@@ -53,26 +54,18 @@ pub enum DemoError {
     },
 }
 
+fn in_range(name: &'static str, v: f64, range: Range) -> Result<f64, DemoError> {
+    check(name, v, range).map_err(|e| DemoError::Option {
+        name,
+        value: v.to_string(),
+        range: e.range,
+    })
+}
+
 pub(crate) fn check_positive(name: &'static str, v: f64) -> Result<f64, DemoError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(DemoError::Option {
-            name,
-            value: v.to_string(),
-            range: "finite and > 0".into(),
-        })
-    }
+    in_range(name, v, Range::Positive)
 }
 
 pub(crate) fn check_non_negative(name: &'static str, v: f64) -> Result<f64, DemoError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(DemoError::Option {
-            name,
-            value: v.to_string(),
-            range: "finite and >= 0".into(),
-        })
-    }
+    in_range(name, v, Range::NonNegative)
 }

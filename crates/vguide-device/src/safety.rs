@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
+use vguide_core::range::{Range, check};
 
 /// Limits and timings, each with a sane default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -72,51 +73,44 @@ pub struct SafetyConfigError {
 impl SafetyConfig {
     /// Checks every value for a loop running at `rate_hz`.
     pub fn validate(&self, rate_hz: f64) -> Result<(), SafetyConfigError> {
-        let positive = |key, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(SafetyConfigError {
-                    key,
-                    value,
-                    range: "finite and > 0".into(),
-                })
-            }
-        };
-        positive("max_force", self.max_force_n)?;
-        positive("max_force_rate", self.max_force_rate_n_per_s)?;
-        positive("engage_threshold", self.engage_threshold_n)?;
-        if !(self.engage_ramp_s.is_finite() && self.engage_ramp_s >= 0.0) {
-            return Err(SafetyConfigError {
-                key: "engage_ramp",
-                value: self.engage_ramp_s,
-                range: "finite and >= 0".into(),
-            });
-        }
-        positive("max_velocity", self.max_velocity_m_per_s)?;
-        positive("max_stretch", self.max_stretch_m)?;
-        positive("continuous_window", self.continuous_window_s)?;
-        if !(self.workspace_margin_m.is_finite() && self.workspace_margin_m >= 0.0) {
-            return Err(SafetyConfigError {
-                key: "workspace_margin",
-                value: self.workspace_margin_m,
-                range: "finite and >= 0".into(),
-            });
-        }
         let two_ticks_ms = 2000.0 / rate_hz;
-        if !(self.watchdog_ms.is_finite() && self.watchdog_ms >= two_ticks_ms) {
-            return Err(SafetyConfigError {
-                key: "watchdog_ms",
-                value: self.watchdog_ms,
-                range: format!(">= two ticks ({two_ticks_ms} ms at {rate_hz} Hz)"),
-            });
-        }
-        if !(self.timing_factor.is_finite() && self.timing_factor > 1.0) {
-            return Err(SafetyConfigError {
-                key: "timing_factor",
-                value: self.timing_factor,
-                range: "> 1".into(),
-            });
+        let checks: [(&'static str, f64, Range); 10] = [
+            ("max_force", self.max_force_n, Range::Positive),
+            (
+                "max_force_rate",
+                self.max_force_rate_n_per_s,
+                Range::Positive,
+            ),
+            ("engage_threshold", self.engage_threshold_n, Range::Positive),
+            ("engage_ramp", self.engage_ramp_s, Range::NonNegative),
+            ("max_velocity", self.max_velocity_m_per_s, Range::Positive),
+            ("max_stretch", self.max_stretch_m, Range::Positive),
+            (
+                "continuous_window",
+                self.continuous_window_s,
+                Range::Positive,
+            ),
+            (
+                "workspace_margin",
+                self.workspace_margin_m,
+                Range::NonNegative,
+            ),
+            (
+                "watchdog_ms",
+                self.watchdog_ms,
+                Range::AtLeast(two_ticks_ms),
+            ),
+            ("timing_factor", self.timing_factor, Range::Above(1.0)),
+        ];
+        for (key, value, range) in checks {
+            if let Err(e) = check(key, value, range) {
+                let range = if key == "watchdog_ms" {
+                    format!(">= two ticks ({two_ticks_ms} ms at {rate_hz} Hz)")
+                } else {
+                    e.range
+                };
+                return Err(SafetyConfigError { key, value, range });
+            }
         }
         Ok(())
     }

@@ -8,6 +8,7 @@ use vguide_sim::operator::Population;
 use vguide_sim::scenario::{CouplingConfig, DeviceConfig, FixtureConfig, TrackingTable};
 
 use crate::error::ExperimentError;
+use vguide_core::range::{Range, check};
 
 /// The defaults the experiments run with. Gains not named here are the paper's Table I.
 /// `k_sv` is steeper than Table I's 1 s/m: at 1 s/m a speed error of 0.03 m/s changes the
@@ -167,9 +168,12 @@ impl ExperimentConfig {
             path: origin.to_path_buf(),
             message: format!("{key} = {value}: must be {range}"),
         };
-        if !(self.sim.dt.is_finite() && self.sim.dt > 0.0 && self.sim.dt <= 0.01) {
-            return Err(bad("sim.dt", self.sim.dt.to_string(), "in (0, 0.01] s"));
-        }
+        let in_range = |key: &str, value: f64, range: Range, unit: &str| {
+            check(key, value, range)
+                .map(|_| ())
+                .map_err(|e| bad(key, value.to_string(), &format!("{} {unit}", e.range)))
+        };
+        in_range("sim.dt", self.sim.dt, Range::Closed(1e-6, 0.01), "s")?;
         if !(1..=1000).contains(&self.sim.substeps) {
             return Err(bad(
                 "sim.substeps",
@@ -185,20 +189,18 @@ impl ExperimentConfig {
                 "in [0, 10]",
             ));
         }
-        if !(p.bin_length.is_finite() && p.bin_length >= 1e-4 && p.bin_length <= 0.1) {
-            return Err(bad(
-                "protocol.bin_length",
-                p.bin_length.to_string(),
-                "in [0.0001, 0.1] m",
-            ));
-        }
-        if !(p.timeout_factor.is_finite() && p.timeout_factor >= 1.0 && p.timeout_factor <= 100.0) {
-            return Err(bad(
-                "protocol.timeout_factor",
-                p.timeout_factor.to_string(),
-                "in [1, 100]",
-            ));
-        }
+        in_range(
+            "protocol.bin_length",
+            p.bin_length,
+            Range::Closed(1e-4, 0.1),
+            "m",
+        )?;
+        in_range(
+            "protocol.timeout_factor",
+            p.timeout_factor,
+            Range::Closed(1.0, 100.0),
+            "",
+        )?;
         if !(1..=100).contains(&p.circle_laps) {
             return Err(bad(
                 "protocol.circle_laps",

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use vguide_core::range::{Range, check};
 use vguide_device::safety::SafetyConfig;
 use vguide_sim::ScenarioConfig;
 use vguide_sim::scenario::{FixtureKind, InputKind, PathKind, SessionTable, SpeedKind};
@@ -142,17 +143,25 @@ fn scenario(source: &ScenarioSource) -> Result<(ScenarioConfig, String), Session
     })
 }
 
+/// `value` in `range` (with its unit), or the option's error.
+fn bad_option(
+    flag: &'static str,
+    value: f64,
+    range: Range,
+    unit: &str,
+) -> Result<f64, SessionError> {
+    check(flag, value, range).map_err(|e| SessionError::BadOption {
+        flag,
+        value: value.to_string(),
+        range: format!("{} {unit}", e.range),
+    })
+}
+
 impl SessionOptions {
     /// Checks every option and the scenario, and builds the session's configuration.
     /// Nothing is opened or written.
     pub fn validate(&self) -> Result<SessionConfig, SessionError> {
-        if !(self.rate_hz.is_finite() && (100.0..=10_000.0).contains(&self.rate_hz)) {
-            return Err(SessionError::BadOption {
-                flag: "--rate",
-                value: self.rate_hz.to_string(),
-                range: "between 100 and 10000 Hz".into(),
-            });
-        }
+        bad_option("--rate", self.rate_hz, Range::Closed(100.0, 10_000.0), "Hz")?;
         if self.lib.is_some() && !self.backend.loads_library() {
             return Err(SessionError::Conflict(
                 "--lib is for --device openhaptics or forcedimension".into(),
@@ -166,25 +175,22 @@ impl SessionOptions {
             scenario.fixture.speed_guidance = on;
         }
         let duration = self.duration_s.unwrap_or(scenario.sim.duration);
-        if !(duration.is_finite() && duration > 0.0 && duration <= 1e6) {
-            return Err(SessionError::BadOption {
-                flag: "--duration",
-                value: duration.to_string(),
-                range: "a positive number of seconds up to 1e6".into(),
-            });
-        }
+        bad_option("--duration", duration, Range::Closed(1e-3, 1e6), "s")?;
         scenario.build().map_err(|source| SessionError::Scenario {
             origin: origin.clone(),
             source,
         })?;
         let blend = scenario.session.blend;
-        if !(blend.is_finite() && (0.0..=10.0).contains(&blend)) {
-            return Err(SessionError::OutOfRange {
-                key: format!("{origin}: session.blend"),
-                value: blend.to_string(),
-                range: "between 0 and 10 s".into(),
-            });
-        }
+        check(
+            &format!("{origin}: session.blend"),
+            blend,
+            Range::Closed(0.0, 10.0),
+        )
+        .map_err(|e| SessionError::OutOfRange {
+            key: e.name,
+            value: blend.to_string(),
+            range: format!("{} s", e.range),
+        })?;
         let safety =
             scenario
                 .safety

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use thiserror::Error;
+use vguide_core::error::CoreError;
+use vguide_core::range::{Range, RangeError, check};
 
 /// An invalid scenario, input file or parameter. Every variant names where the problem is.
 #[derive(Debug, Error)]
@@ -64,46 +66,48 @@ pub enum SimError {
     },
 }
 
-pub(crate) fn check_positive(key: &str, v: f64) -> Result<f64, SimError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(SimError::OutOfRange {
-            key: key.into(),
-            value: v.to_string(),
-            range: "finite and > 0".into(),
-        })
+impl From<RangeError> for SimError {
+    fn from(e: RangeError) -> Self {
+        SimError::OutOfRange {
+            key: e.name,
+            value: e.value.to_string(),
+            range: e.range,
+        }
     }
+}
+
+pub(crate) fn check_positive(key: &str, v: f64) -> Result<f64, SimError> {
+    Ok(check(key, v, Range::Positive)?)
 }
 
 pub(crate) fn check_non_negative(key: &str, v: f64) -> Result<f64, SimError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(SimError::OutOfRange {
-            key: key.into(),
-            value: v.to_string(),
-            range: "finite and >= 0".into(),
-        })
-    }
+    Ok(check(key, v, Range::NonNegative)?)
 }
 
 pub(crate) fn check_finite(key: &str, v: f64) -> Result<f64, SimError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(SimError::OutOfRange {
-            key: key.into(),
-            value: v.to_string(),
-            range: "finite".into(),
-        })
-    }
+    Ok(check(key, v, Range::Finite)?)
 }
 
-/// Maps a core error into a config error, naming the table.
-pub(crate) fn core(context: &str) -> impl FnOnce(vguide_core::error::CoreError) -> SimError + '_ {
-    move |source| SimError::Core {
-        context: context.into(),
-        source,
+/// Maps a core error into a config error for the TOML table `context` (`"[fixture]"`): a
+/// parameter out of range is reported under its key (`fixture.k_tau`), anything else with
+/// the table named.
+pub(crate) fn core(context: &str) -> impl FnOnce(CoreError) -> SimError + '_ {
+    move |source| match source {
+        CoreError::OutOfRange { name, value, range } => {
+            let table = context
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or(context);
+            SimError::OutOfRange {
+                key: format!("{table}.{name}"),
+                value: value.to_string(),
+                range: range.to_string(),
+            }
+        }
+        source => SimError::Core {
+            context: context.into(),
+            source,
+        },
     }
 }

@@ -31,6 +31,7 @@ use vguide_core::speed::SpeedProfile;
 use vguide_core::tracking::{Tracker, TrackingConfig};
 
 use crate::error::SimError;
+use vguide_core::range::{Range, check};
 
 /// One operator's parameters, SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,13 +96,7 @@ impl OperatorParams {
             ("operator.initial_speed", self.initial_speed, 1e-4, 2.0),
         ];
         for (key, value, lo, hi) in checks {
-            if !(value.is_finite() && value >= lo && value <= hi) {
-                return Err(SimError::OutOfRange {
-                    key: key.into(),
-                    value: value.to_string(),
-                    range: format!("in [{lo}, {hi}]"),
-                });
-            }
+            check(key, value, Range::Closed(lo, hi))?;
         }
         Ok(())
     }
@@ -297,21 +292,9 @@ impl Operator {
         seed: u64,
     ) -> Result<Self, SimError> {
         params.validate()?;
-        if !(dt.is_finite() && dt > 0.0 && dt <= 0.1) {
-            return Err(SimError::OutOfRange {
-                key: "sim.dt".into(),
-                value: dt.to_string(),
-                range: "in (0, 0.1] s".into(),
-            });
-        }
+        check("sim.dt", dt, Range::Closed(1e-6, 0.1))?;
         let length = path.length();
-        if !(bin_length.is_finite() && bin_length > 0.0) {
-            return Err(SimError::OutOfRange {
-                key: "operator bin length".into(),
-                value: bin_length.to_string(),
-                range: "> 0 m".into(),
-            });
-        }
+        check("protocol.bin_length", bin_length, Range::Positive)?;
         let bins = ((length / bin_length).ceil() as usize).clamp(1, 100_000);
         let delay_ticks = (params.reaction_delay / dt).round() as usize;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);

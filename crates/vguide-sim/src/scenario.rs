@@ -615,7 +615,6 @@ impl ScenarioConfig {
         check_positive("device.mass", d.mass)?;
         check_non_negative("device.damping", d.damping)?;
         check_non_negative("device.coulomb", d.coulomb)?;
-        check_positive("device.max_force", d.max_force)?;
         let limit = ForceLimit::new(d.max_force).map_err(core("[device]"))?;
 
         let (fixture, coupling) = self.fixture_and_coupling()?;
@@ -629,7 +628,6 @@ impl ScenarioConfig {
             }
         };
         let f = &self.fixture;
-        check_non_negative("fixture.k_c", f.k_c)?;
         check_non_negative("path.end_ramp", self.path.end_ramp)?;
         let field = GuidanceField::new(path, speed, f.k_c, self.path.end_ramp)
             .map_err(core("[fixture]"))?
@@ -651,10 +649,7 @@ impl ScenarioConfig {
         let mut controller = Controller::new(field, fixture, coupling, limit, tracking, field_at)
             .map_err(core("[fixture]"))?;
         controller
-            .set_speed_filter(check_non_negative(
-                "fixture.speed_filter_hz",
-                f.speed_filter_hz,
-            )?)
+            .set_speed_filter(f.speed_filter_hz)
             .map_err(core("[fixture]"))?;
         let device = SimDevice::new(
             params,
@@ -727,7 +722,7 @@ impl ScenarioConfig {
             }
             PathKind::Circle => Circle::new(
                 point("path.center", p.center)?,
-                check_positive("path.radius", p.radius)?,
+                p.radius,
                 unit("path.normal", p.normal)?.into_inner(),
             )
             .map_err(core(ctx))?
@@ -735,9 +730,9 @@ impl ScenarioConfig {
             PathKind::Helix => Helix::new(
                 point("path.center", p.center)?,
                 unit("path.normal", p.normal)?.into_inner(),
-                check_positive("path.radius", p.radius)?,
-                check_finite("path.pitch", p.pitch)?,
-                check_positive("path.turns", p.turns)?,
+                p.radius,
+                p.pitch,
+                p.turns,
             )
             .map_err(core(ctx))?
             .into(),
@@ -762,7 +757,6 @@ impl ScenarioConfig {
             }
             SpeedKind::Sinusoid => {
                 check_non_negative("speed.mean", s.mean)?;
-                check_finite("speed.amplitude", s.amplitude)?;
                 if s.amplitude.abs() > s.mean {
                     return Err(SimError::OutOfRange {
                         key: "speed.amplitude".into(),
@@ -773,14 +767,8 @@ impl ScenarioConfig {
                         ),
                     });
                 }
-                SpeedProfile::sinusoid(
-                    s.mean,
-                    s.amplitude,
-                    check_finite("speed.cycles", s.cycles)?,
-                    check_finite("speed.phase", s.phase)?,
-                    length,
-                )
-                .map_err(core(ctx))
+                SpeedProfile::sinusoid(s.mean, s.amplitude, s.cycles, s.phase, length)
+                    .map_err(core(ctx))
             }
             SpeedKind::Table => SpeedProfile::table(s.s.clone(), s.v.clone()).map_err(core(ctx)),
         }
@@ -790,10 +778,6 @@ impl ScenarioConfig {
     /// needs to change its fixture or gains.
     pub fn fixture_and_coupling(&self) -> Result<(Fixture, Coupling), SimError> {
         let c = &self.coupling;
-        check_positive("coupling.stiffness", c.stiffness)?;
-        check_non_negative("coupling.damping", c.damping)?;
-        check_positive("coupling.admittance", c.admittance)?;
-        check_non_negative("coupling.coupling_damping", c.coupling_damping)?;
         let coupling = Coupling {
             stiffness: c.stiffness,
             damping: c.damping,
@@ -804,40 +788,31 @@ impl ScenarioConfig {
         Ok((self.build_fixture()?, coupling))
     }
 
+    /// The fixture, validated by the core; a gain out of range is reported under its
+    /// `fixture.` key.
     fn build_fixture(&self) -> Result<Fixture, SimError> {
         let f = &self.fixture;
-        let speed_loop = || -> Result<SpeedLoopParams, SimError> {
-            Ok(SpeedLoopParams {
-                speed_guidance: f.speed_guidance,
-                k_pf: check_non_negative("fixture.k_pf", f.k_pf)?,
-                f_push: check_non_negative("fixture.f_push", f.f_push)?,
-            })
+        let speed_loop = SpeedLoopParams {
+            speed_guidance: f.speed_guidance,
+            k_pf: f.k_pf,
+            f_push: f.f_push,
         };
-        Ok(match f.kind {
+        let fixture = match f.kind {
             FixtureKind::None => Fixture::None,
             FixtureKind::Free => Fixture::Free,
-            FixtureKind::Impedance => Fixture::Impedance(speed_loop()?),
-            FixtureKind::Active => Fixture::Active(speed_loop()?),
-            FixtureKind::Passive => {
-                if !(f.k_tau.is_finite() && f.k_tau > 0.0 && f.k_tau <= 1.0) {
-                    return Err(SimError::OutOfRange {
-                        key: "fixture.k_tau".into(),
-                        value: f.k_tau.to_string(),
-                        range: "in (0, 1]".into(),
-                    });
-                }
-                let p = PassiveParams {
-                    speed_guidance: f.speed_guidance,
-                    k_v: check_positive("fixture.k_v", f.k_v)?,
-                    k_sv: check_non_negative("fixture.k_sv", f.k_sv)?,
-                    k_tau: f.k_tau,
-                    k_delta_min: check_positive("fixture.k_delta_min", f.k_delta_min)?,
-                    k_delta_max: check_positive("fixture.k_delta_max", f.k_delta_max)?,
-                };
-                p.validate().map_err(core("[fixture]"))?;
-                Fixture::Passive(p)
-            }
-        })
+            FixtureKind::Impedance => Fixture::Impedance(speed_loop),
+            FixtureKind::Active => Fixture::Active(speed_loop),
+            FixtureKind::Passive => Fixture::Passive(PassiveParams {
+                speed_guidance: f.speed_guidance,
+                k_v: f.k_v,
+                k_sv: f.k_sv,
+                k_tau: f.k_tau,
+                k_delta_min: f.k_delta_min,
+                k_delta_max: f.k_delta_max,
+            }),
+        };
+        fixture.validate().map_err(core("[fixture]"))?;
+        Ok(fixture)
     }
 
     fn build_input(&self, tracking: TrackingConfig) -> Result<HandInput, SimError> {

@@ -75,6 +75,19 @@ fn out_of_range_values_are_named_with_value_and_range() {
         "[speed]\nkind = \"sinusoid\"\nmean = 0.1\namplitude = 0.2",
         &["speed.amplitude", "0.2"],
     );
+    // Checked once, by the core, and reported under the TOML key.
+    rejects(
+        "[fixture]\nkind = \"active\"\nk_pf = -1.0",
+        &["fixture.k_pf = -1", ">= 0"],
+    );
+    rejects(
+        "[path]\nkind = \"circle\"\nradius = 0.0",
+        &["path.radius = 0", "> 0"],
+    );
+    rejects(
+        "[fixture]\nspeed_filter_hz = -2.0",
+        &["fixture.speed_filter_hz = -2", ">= 0"],
+    );
     rejects(
         "[fixture]\nk_delta_min = 2.0\nk_delta_max = 1.0",
         &["k_delta_max", ">= k_delta_min"],
