@@ -1,0 +1,326 @@
+//! Validating a scenario's tables into core and simulation objects.
+
+use std::path::{Path as FsPath, PathBuf};
+
+use vguide_core::prelude::*;
+
+use crate::device::{DeviceParams, SimDevice};
+use crate::error::{SimError, check_finite, check_non_negative, check_positive, core};
+use crate::input::HandInput;
+
+use super::data::{point, unit};
+use super::*;
+
+/// Everything a simulation run needs, validated.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Servo period, s.
+    pub dt: f64,
+    /// Number of servo ticks.
+    pub ticks: usize,
+    /// Device sub-steps per tick.
+    pub substeps: usize,
+    /// The controller.
+    pub controller: Controller,
+    /// The simulated master.
+    pub device: SimDevice,
+    /// The hand.
+    pub input: HandInput,
+    /// Warnings found while validating (not errors).
+    pub warnings: Vec<String>,
+}
+
+impl ScenarioConfig {
+    /// Validates every table and builds the scenario.
+    pub fn build(&self) -> Result<Scenario, SimError> {
+        let dt = check_positive("sim.dt", self.sim.dt)?;
+        let duration = check_positive("sim.duration", self.sim.duration)?;
+        if self.sim.substeps == 0 || self.sim.substeps > 10_000 {
+            return Err(SimError::OutOfRange {
+                key: "sim.substeps".into(),
+                value: self.sim.substeps.to_string(),
+                range: "an integer in [1, 10000]".into(),
+            });
+        }
+        let ticks = (duration / dt).round() as usize;
+        if ticks == 0 || ticks > 100_000_000 {
+            return Err(SimError::OutOfRange {
+                key: "sim.duration".into(),
+                value: duration.to_string(),
+                range: format!("between dt ({dt}) and 1e8 ticks"),
+            });
+        }
+
+        let d = &self.device;
+        let params = DeviceParams {
+            mass: d.mass,
+            damping: d.damping,
+            coulomb_friction: d.coulomb,
+        };
+        check_positive("device.mass", d.mass)?;
+        check_non_negative("device.damping", d.damping)?;
+        check_non_negative("device.coulomb", d.coulomb)?;
+        let limit = ForceLimit::new(d.max_force).map_err(core("[device]"))?;
+
+        let (fixture, coupling) = self.fixture_and_coupling()?;
+
+        let (path, speed, pauses) = match self.path.kind {
+            PathKind::Guide => self.load_guide()?,
+            _ => {
+                let path = self.build_path()?;
+                let speed = self.build_speed(path.length())?;
+                (path, speed, PauseSchedule::empty())
+            }
+        };
+        let f = &self.fixture;
+        check_non_negative("path.end_ramp", self.path.end_ramp)?;
+        let field = GuidanceField::new(path, speed, f.k_c, self.path.end_ramp)
+            .map_err(core("[fixture]"))?
+            .with_pauses(pauses);
+        let tracking = TrackingConfig {
+            window_m: check_positive("tracking.window", self.tracking.window)?,
+            hysteresis_m: check_non_negative("tracking.hysteresis", self.tracking.hysteresis)?,
+            reacquire_distance_m: check_positive(
+                "tracking.reacquire_distance",
+                self.tracking.reacquire_distance,
+            )?,
+            reacquire_ticks: self.tracking.reacquire_ticks,
+        };
+        tracking.validate().map_err(core("[tracking]"))?;
+        let field_at = match f.field_at {
+            FieldAtConfig::Master => FieldAt::Master,
+            FieldAtConfig::Proxy => FieldAt::Proxy,
+        };
+        let mut controller = Controller::new(field, fixture, coupling, limit, tracking, field_at)
+            .map_err(core("[fixture]"))?;
+        controller
+            .set_speed_filter(f.speed_filter_hz)
+            .map_err(core("[fixture]"))?;
+        let device = SimDevice::new(
+            params,
+            point("initial.position", self.initial.position)?,
+            point("initial.velocity", self.initial.velocity)?.coords,
+        )?;
+        let input = self.build_input(tracking)?;
+
+        let mut warnings = Vec::new();
+        if fixture.uses_proxy() {
+            if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
+                warnings.push(format!(
+                    "coupling.stiffness = {} N/m sampled at sim.dt = {dt} s is passive on its own only with device.damping above k_r·T/2 = {needed:.3} N·s/m (Colgate); device.damping is {}. The proxy's dissipation may still keep the loop stable: check the energy in the output.",
+                    coupling.stiffness, d.damping
+                ));
+            }
+        }
+        Ok(Scenario {
+            dt,
+            ticks,
+            substeps: self.sim.substeps,
+            controller,
+            device,
+            input,
+            warnings,
+        })
+    }
+
+    fn resolve(&self, file: &FsPath) -> PathBuf {
+        if file.is_absolute() {
+            file.to_path_buf()
+        } else {
+            self.base_dir.join(file)
+        }
+    }
+
+    fn load_guide(&self) -> Result<(Path, SpeedProfile, PauseSchedule), SimError> {
+        let file = self
+            .path
+            .file
+            .as_ref()
+            .ok_or_else(|| SimError::MissingKey {
+                key: "path.file".into(),
+                context: "path.kind = \"guide\"".into(),
+            })?;
+        let fraction = check_non_negative("path.min_speed_fraction", self.path.min_speed_fraction)?;
+        if fraction > 1.0 {
+            return Err(SimError::OutOfRange {
+                key: "path.min_speed_fraction".into(),
+                value: fraction.to_string(),
+                range: "in [0, 1]".into(),
+            });
+        }
+        let path = self.resolve(file);
+        let guide = vguide_demo::Guide::load(&path)?;
+        let (poly, speed, pauses) = guide
+            .to_field_parts(fraction)
+            .map_err(core("[path] guide"))?;
+        Ok((poly.into(), speed, pauses))
+    }
+
+    fn build_path(&self) -> Result<Path, SimError> {
+        let p = &self.path;
+        let ctx = "[path]";
+        Ok(match p.kind {
+            PathKind::Line => {
+                LineSegment::new(point("path.start", p.start)?, point("path.end", p.end)?)
+                    .map_err(core(ctx))?
+                    .into()
+            }
+            PathKind::Circle => Circle::new(
+                point("path.center", p.center)?,
+                p.radius,
+                unit("path.normal", p.normal)?.into_inner(),
+            )
+            .map_err(core(ctx))?
+            .into(),
+            PathKind::Helix => Helix::new(
+                point("path.center", p.center)?,
+                unit("path.normal", p.normal)?.into_inner(),
+                p.radius,
+                p.pitch,
+                p.turns,
+            )
+            .map_err(core(ctx))?
+            .into(),
+            PathKind::Guide => self.load_guide()?.0,
+            PathKind::Polyline => {
+                let file = p.file.as_ref().ok_or_else(|| SimError::MissingKey {
+                    key: "path.file".into(),
+                    context: "path.kind = \"polyline\"".into(),
+                })?;
+                load_polyline(&self.resolve(file), p.closed)?.into()
+            }
+        })
+    }
+
+    fn build_speed(&self, length: f64) -> Result<SpeedProfile, SimError> {
+        let s = &self.speed;
+        let ctx = "[speed]";
+        match s.kind {
+            SpeedKind::Constant => {
+                SpeedProfile::constant(check_non_negative("speed.value", s.value)?)
+                    .map_err(core(ctx))
+            }
+            SpeedKind::Sinusoid => {
+                check_non_negative("speed.mean", s.mean)?;
+                if s.amplitude.abs() > s.mean {
+                    return Err(SimError::OutOfRange {
+                        key: "speed.amplitude".into(),
+                        value: s.amplitude.to_string(),
+                        range: format!(
+                            "|amplitude| <= speed.mean ({}) so the speed is never negative",
+                            s.mean
+                        ),
+                    });
+                }
+                SpeedProfile::sinusoid(s.mean, s.amplitude, s.cycles, s.phase, length)
+                    .map_err(core(ctx))
+            }
+            SpeedKind::Table => SpeedProfile::table(s.s.clone(), s.v.clone()).map_err(core(ctx)),
+        }
+    }
+
+    /// The `[fixture]` and `[coupling]` tables alone, validated: what a running session
+    /// needs to change its fixture or gains.
+    pub fn fixture_and_coupling(&self) -> Result<(Fixture, Coupling), SimError> {
+        let c = &self.coupling;
+        let coupling = Coupling {
+            stiffness: c.stiffness,
+            damping: c.damping,
+            admittance: c.admittance,
+            coupling_damping: c.coupling_damping,
+        };
+        coupling.validate().map_err(core("[coupling]"))?;
+        Ok((self.build_fixture()?, coupling))
+    }
+
+    /// The fixture, validated by the core; a gain out of range is reported under its
+    /// `fixture.` key.
+    fn build_fixture(&self) -> Result<Fixture, SimError> {
+        let f = &self.fixture;
+        let speed_loop = SpeedLoopParams {
+            speed_guidance: f.speed_guidance,
+            k_pf: f.k_pf,
+            f_push: f.f_push,
+        };
+        let fixture = match f.kind {
+            FixtureKind::None => Fixture::None,
+            FixtureKind::Free => Fixture::Free,
+            FixtureKind::Impedance => Fixture::Impedance(speed_loop),
+            FixtureKind::Active => Fixture::Active(speed_loop),
+            FixtureKind::Passive => Fixture::Passive(PassiveParams {
+                speed_guidance: f.speed_guidance,
+                k_v: f.k_v,
+                k_sv: f.k_sv,
+                k_tau: f.k_tau,
+                k_delta_min: f.k_delta_min,
+                k_delta_max: f.k_delta_max,
+            }),
+        };
+        fixture.validate().map_err(core("[fixture]"))?;
+        Ok(fixture)
+    }
+
+    fn build_input(&self, tracking: TrackingConfig) -> Result<HandInput, SimError> {
+        let i = &self.input;
+        let magnitude = check_finite("input.magnitude", i.magnitude)?;
+        let start = check_finite("input.start", i.start)?;
+        Ok(match i.kind {
+            InputKind::None => HandInput::None,
+            InputKind::Step => HandInput::Step {
+                magnitude,
+                direction: unit("input.direction", i.direction)?,
+                start,
+            },
+            InputKind::Ramp => HandInput::Ramp {
+                magnitude,
+                direction: unit("input.direction", i.direction)?,
+                start,
+                duration: check_positive("input.duration", i.duration)?,
+            },
+            InputKind::Sinusoid => HandInput::Sinusoid {
+                magnitude,
+                direction: unit("input.direction", i.direction)?,
+                start,
+                frequency: check_non_negative("input.frequency", i.frequency)?,
+                phase: check_finite("input.phase", i.phase)?,
+            },
+            InputKind::Tangent => {
+                HandInput::tangent(magnitude, start, tracking).map_err(core("[tracking]"))?
+            }
+            InputKind::Csv => {
+                let file = i.file.as_ref().ok_or_else(|| SimError::MissingKey {
+                    key: "input.file".into(),
+                    context: "input.kind = \"csv\"".into(),
+                })?;
+                let path = self.resolve(file);
+                let rows = read_numeric_csv(&path, 4)?;
+                if rows.is_empty() {
+                    return Err(SimError::DataFile {
+                        path,
+                        line: 0,
+                        message: "no rows of t,fx,fy,fz".into(),
+                    });
+                }
+                for w in rows.windows(2) {
+                    if w[1].1[0] <= w[0].1[0] {
+                        return Err(SimError::DataFile {
+                            path,
+                            line: w[1].0,
+                            message: format!(
+                                "time {} is not after the previous row's {}: times must increase",
+                                w[1].1[0], w[0].1[0]
+                            ),
+                        });
+                    }
+                }
+                HandInput::Table {
+                    t: rows.iter().map(|r| r.1[0]).collect(),
+                    f: rows
+                        .iter()
+                        .map(|r| Vector::new(r.1[1], r.1[2], r.1[3]))
+                        .collect(),
+                }
+            }
+        })
+    }
+}

@@ -1,0 +1,70 @@
+//! Scenario configuration (TOML): parsed into plain structs with documented defaults,
+//! then validated into core and simulation objects with errors that name the key.
+
+use std::path::{Path as FsPath, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use vguide_device::safety::SafetyTable;
+
+use crate::error::SimError;
+
+mod build;
+mod data;
+mod tables;
+
+pub use build::*;
+pub use data::*;
+pub use tables::*;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioConfig {
+    /// `[sim]`.
+    pub sim: SimConfig,
+    /// `[device]`.
+    pub device: DeviceConfig,
+    /// `[coupling]`.
+    pub coupling: CouplingConfig,
+    /// `[path]`.
+    pub path: PathConfig,
+    /// `[speed]`.
+    pub speed: SpeedConfig,
+    /// `[fixture]`.
+    pub fixture: FixtureConfig,
+    /// `[tracking]`.
+    pub tracking: TrackingTable,
+    /// `[input]`.
+    pub input: InputConfig,
+    /// `[initial]`.
+    pub initial: InitialConfig,
+    /// `[safety]`: the supervisor's limits for a real-time session; ignored by `simulate`.
+    pub safety: SafetyTable,
+    /// `[session]`: labels for the session's log; ignored by `simulate`.
+    pub session: SessionTable,
+    /// Directory that relative file names are resolved against.
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+impl ScenarioConfig {
+    /// Parses a TOML text (file names resolve against `base_dir`).
+    pub fn from_toml_str(text: &str, origin: &FsPath, base_dir: &FsPath) -> Result<Self, SimError> {
+        let mut cfg: ScenarioConfig = toml::from_str(text).map_err(|e| SimError::Parse {
+            path: origin.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        cfg.base_dir = base_dir.to_path_buf();
+        Ok(cfg)
+    }
+
+    /// Reads and parses a TOML file.
+    pub fn from_file(path: &FsPath) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let base = path.parent().map(FsPath::to_path_buf).unwrap_or_default();
+        Self::from_toml_str(&text, path, &base)
+    }
+}
