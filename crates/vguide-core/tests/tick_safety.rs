@@ -5,17 +5,14 @@
 use proptest::prelude::*;
 use vguide_core::prelude::*;
 
-fn field(closed: bool) -> GuidanceField {
-    let path: Path = if closed {
-        Circle::new(Point::origin(), 0.05, Vector::z())
-            .unwrap()
-            .into()
+/// A 5 cm circle or a 0.2 m line along x, 5 cm/s, the given fixture and force limit.
+fn builder(closed: bool, fixture: Fixture, max_force: f64) -> vguide_testkit::ControllerBuilder {
+    let b = if closed {
+        vguide_testkit::ControllerBuilder::circle(0.05)
     } else {
-        LineSegment::new(Point::origin(), Point::new(0.2, 0.0, 0.0))
-            .unwrap()
-            .into()
+        vguide_testkit::ControllerBuilder::line_x(0.2)
     };
-    GuidanceField::new(path, SpeedProfile::constant(0.05).unwrap(), 50.0, 0.01).unwrap()
+    b.fixture(fixture).max_force(max_force)
 }
 
 fn fixture_strategy() -> impl Strategy<Value = Fixture> {
@@ -81,8 +78,7 @@ proptest! {
         dt in 1e-6f64..0.1,
         states in prop::collection::vec((finite_vector(1e3), finite_vector(1e6)), 1..20),
     ) {
-        let mut c = Controller::new(field(closed), fixture, coupling, ForceLimit::new(max_force).unwrap(),
-            TrackingConfig::default(), FieldAt::Master).unwrap();
+        let mut c = builder(closed, fixture, max_force).coupling(coupling).build();
         for (p, v) in states {
             let out = c.tick(&MasterSample { position: Point::from(p), velocity: v }, dt);
             prop_assert!(out.force.iter().all(|f| f.is_finite()));
@@ -92,15 +88,7 @@ proptest! {
 }
 
 fn controller(fixture: Fixture) -> Controller {
-    Controller::new(
-        field(false),
-        fixture,
-        Coupling::TABLE_I,
-        ForceLimit::new(3.0).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap()
+    builder(false, fixture, 3.0).build()
 }
 
 #[test]
@@ -171,19 +159,12 @@ fn non_finite_input_gives_zero_force_and_latches() {
 
 #[test]
 fn saturation_keeps_direction() {
-    let mut c = Controller::new(
-        field(false),
-        Fixture::Impedance(SpeedLoopParams {
-            speed_guidance: false,
-            k_pf: 0.0,
-            f_push: 50.0,
-        }),
-        Coupling::TABLE_I,
-        ForceLimit::new(2.0).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap();
+    let push = Fixture::Impedance(SpeedLoopParams {
+        speed_guidance: false,
+        k_pf: 0.0,
+        f_push: 50.0,
+    });
+    let mut c = builder(false, push, 2.0).build();
     let out = c.tick(
         &MasterSample {
             position: Point::new(0.05, 0.0, 0.0),
@@ -241,15 +222,7 @@ fn semi_implicit_proxy_is_stable_where_explicit_euler_diverges() {
             0.0,
         ),
     ] {
-        let mut c = Controller::new(
-            field(false),
-            fixture,
-            coupling,
-            ForceLimit::new(1e9).unwrap(),
-            TrackingConfig::default(),
-            FieldAt::Master,
-        )
-        .unwrap();
+        let mut c = builder(false, fixture, 1e9).coupling(coupling).build();
         let start = MasterSample {
             position: Point::new(0.1, 0.0, 0.0),
             velocity: Vector::zeros(),

@@ -22,22 +22,13 @@ struct Case {
 
 fn scenario(case: &Case, duration: f64) -> Scenario {
     let line = LineSegment::new(Point::new(-10.0, 0.0, 0.0), Point::new(10.0, 0.0, 0.0)).unwrap();
-    let field = GuidanceField::new(
-        line.into(),
-        SpeedProfile::constant(case.desired_speed).unwrap(),
-        50.0,
-        0.0,
-    )
-    .unwrap();
-    let mut controller = Controller::new(
-        field,
-        Fixture::Passive(case.params),
-        case.coupling,
-        ForceLimit::new(1e9).unwrap(),
-        TrackingConfig::default(),
-        FieldAt::Master,
-    )
-    .unwrap();
+    let mut controller = vguide_testkit::ControllerBuilder::on(line.into())
+        .speed(case.desired_speed)
+        .end_ramp(0.0)
+        .fixture(Fixture::Passive(case.params))
+        .coupling(case.coupling)
+        .max_force(1e9)
+        .build();
     let start = Point::new(0.0, 0.001, 0.0);
     controller
         .place_proxy(start - case.stretch, Vector::zeros())
