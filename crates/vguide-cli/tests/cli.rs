@@ -37,7 +37,7 @@ fn reproduce_writes_figures_and_a_summary_that_matches_spec() {
         .iter()
         .find(|c| c["fixture"] == "active" && c["dt_s"] == 1e-4)
         .unwrap();
-    // SPEC §6: ω_n = 57.735 rad/s, ζ = 0.27276, v_ss = 0.062992 m/s.
+    // method §6: ω_n = 57.735 rad/s, ζ = 0.27276, v_ss = 0.062992 m/s.
     assert!((active["omega_n_rad_per_s"].as_f64().unwrap() - 57.735).abs() < 1e-3);
     assert!((active["zeta"].as_f64().unwrap() - 0.27276).abs() < 1e-5);
     let v_ss = active["steady_speed_sim"].as_f64().unwrap();

@@ -301,24 +301,44 @@ fn sigkill_mid_run_leaves_a_readable_log_missing_at_most_100_ms() {
 }
 
 #[test]
-fn sigint_stops_cleanly_with_zero_force_and_a_complete_log() {
-    let dir = scratch("int");
-    let log = dir.join("i.mcap");
-    let child = start_long_run(&log);
+fn sigint_sigterm_and_sighup_stop_cleanly_with_a_complete_log() {
+    // SIGHUP is the terminal closing: it must end the session like Ctrl-C, not kill it.
+    let signals = [
+        ("int", libc::SIGINT),
+        ("term", libc::SIGTERM),
+        ("hup", libc::SIGHUP),
+    ];
+    let runs: Vec<_> = signals
+        .iter()
+        .map(|(name, signal)| {
+            let log = scratch(name).join("s.mcap");
+            (start_long_run(&log), log, *signal)
+        })
+        .collect();
     std::thread::sleep(Duration::from_millis(1500));
-    // SAFETY: sending a signal to our own child process.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "no fault, so exit 0: {stdout}");
-    assert!(stdout.contains("stopped: stopped"), "{stdout}");
-    let read = python_read(&log);
-    assert_eq!(
-        read["truncated"], false,
-        "the log was finished with its footer"
-    );
-    let states = read["counts"]["/vguide/state"].as_u64().unwrap();
-    assert!((1000..5000).contains(&states), "{states}");
+    for (child, _, signal) in &runs {
+        // SAFETY: sending a signal to our own child process.
+        unsafe { libc::kill(child.id() as i32, *signal) };
+    }
+    for (child, log, signal) in runs {
+        let out = child.wait_with_output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "signal {signal}: no fault, so exit 0: {stdout}"
+        );
+        assert!(
+            stdout.contains("stopped: stopped"),
+            "signal {signal}: {stdout}"
+        );
+        let read = python_read(&log);
+        assert_eq!(
+            read["truncated"], false,
+            "signal {signal}: the log was finished with its footer"
+        );
+        let states = read["counts"]["/vguide/state"].as_u64().unwrap();
+        assert!((1000..5000).contains(&states), "signal {signal}: {states}");
+    }
 }
 
 #[test]

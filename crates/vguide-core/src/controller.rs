@@ -1,4 +1,4 @@
-//! One servo tick (SPEC §5): tracked projection, field, fixture, semi-implicit proxy
+//! One servo tick (method §5): tracked projection, field, fixture, semi-implicit proxy
 //! update, coupling force, saturation and the non-finite guard. Allocation-free.
 
 use crate::error::CoreResult;

@@ -1,4 +1,4 @@
-//! The guidance field of SPEC §2: preferred direction `δ_d` and desired speed `v_d` at a
+//! The guidance field of method §2: preferred direction `δ_d` and desired speed `v_d` at a
 //! tool point.
 
 use nalgebra::Unit;

@@ -1,4 +1,4 @@
-//! Virtual fixtures (SPEC §3–§4): each maps the field, the coupling force on the proxy and
+//! Virtual fixtures (method §3–§4 (docs/method.md)): each maps the field, the coupling force on the proxy and
 //! the last proxy speed to a proxy admittance law, or (baselines) to a device force.
 
 use crate::error::{CoreError, CoreResult, non_negative, positive};
@@ -19,7 +19,7 @@ pub struct Coupling {
 }
 
 impl Coupling {
-    /// The paper's Table I, with `k_r` converted from N/mm as SPEC §6 reads it.
+    /// The paper's Table I, with `k_r` converted from N/mm as method §6 reads it.
     pub const TABLE_I: Coupling = Coupling {
         stiffness: 200.0,
         damping: 0.35,
@@ -132,7 +132,7 @@ impl PassiveParams {
 pub enum Fixture {
     /// Zero force: the freehand baseline.
     None,
-    /// The plain proxy of SPEC §3, no guidance.
+    /// The plain proxy of method §3, no guidance.
     Free,
     /// No proxy: the device is commanded `k_pf (u_d − ẋ_m)` or `f_push δ_d` (eq. 13).
     Impedance(SpeedLoopParams),

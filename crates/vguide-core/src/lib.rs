@@ -1,7 +1,7 @@
 //! # vguide-core
 //!
 //! The mathematics of velocity-guiding virtual fixtures in a pseudo-admittance framework
-//! (Pezzementi, Okamura, Hager, ICRA 2007), as written out in the project's SPEC:
+//! (Pezzementi, Okamura, Hager, ICRA 2007), as written out in docs/method.md:
 //!
 //! path + speed profile → [guidance field](field) → [fixture](fixture) → proxy
 //! ([controller]) → device force ([limits]).

@@ -1,6 +1,6 @@
 //! # vguide-experiment
 //!
-//! The paper's three tests (SPEC §7) run in simulation with many virtual subjects:
+//! The paper's three tests (method §7) run in simulation with many virtual subjects:
 //! [protocol] defines the tasks and conditions, [trial] runs one trial in closed loop
 //! (device + [`vguide_sim::operator`] + fixture) and measures it, [stats] gives bootstrap
 //! intervals and paired comparisons, [report] writes `results.csv` and `summary.md`, and

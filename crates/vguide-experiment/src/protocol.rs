@@ -1,4 +1,4 @@
-//! The paper's three tests (SPEC §7): their tasks, conditions and target profiles.
+//! The paper's three tests (method §7): their tasks, conditions and target profiles.
 
 use std::f64::consts::{PI, TAU};
 use std::path::{Path as FsPath, PathBuf};

@@ -1,4 +1,4 @@
-//! One trial in closed loop: device + operator + fixture, with the measures of SPEC §7.
+//! One trial in closed loop: device + operator + fixture, with the measures of method §7.
 
 use vguide_core::controller::MasterSample;
 use vguide_core::path::{Curve, Vector};
@@ -10,7 +10,7 @@ use vguide_sim::operator::{Operator, PassLesson};
 /// The measures of one trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrialMetrics {
-    /// SPEC §7's `Err = ∫ |v_d(s) − v_u(s)| ds` over the path (per lap on a closed path,
+    /// method §7's `Err = ∫ |v_d(s) − v_u(s)| ds` over the path (per lap on a closed path,
     /// averaged), m²/s.
     pub err: f64,
     /// RMS over time of `|ẋ| − v_d(s)`, m/s.

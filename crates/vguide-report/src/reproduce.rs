@@ -1,4 +1,4 @@
-//! `vguide reproduce`: the paper's §V from Table I, read as SPEC §6 says.
+//! `vguide reproduce`: the paper's §V from Table I, read as method §6 says.
 
 use std::path::{Path, PathBuf};
 

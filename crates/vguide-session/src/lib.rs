@@ -39,3 +39,4 @@ pub use config::{ScenarioSource, SessionConfig, SessionOptions, default_scenario
 pub use error::SessionError;
 pub use report::SessionReport;
 pub use runtime::{SessionHandle, run, start};
+pub use vguide_device::command::LoopCommand;

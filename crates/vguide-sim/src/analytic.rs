@@ -1,4 +1,4 @@
-//! Closed-form references for the 1-DOF systems of SPEC §6, used to check the simulation
+//! Closed-form references for the 1-DOF systems of method §6, used to check the simulation
 //! and to overlay on the reproduced figures. Nothing here runs the servo tick.
 
 use vguide_core::fixture::{Coupling, PassiveParams};

@@ -1,4 +1,4 @@
-//! The paper's 1-DOF reference system (SPEC §6) as ready-made scenarios: a master on a
+//! The paper's 1-DOF reference system (method §6) as ready-made scenarios: a master on a
 //! long straight line along +x, a step of hand force, and Table I's parameters.
 
 use nalgebra::Unit;

@@ -1,4 +1,4 @@
-//! SPEC §6's energy `E = ½ m |ẋ_m|² + ½ k_r |x_m − x_p|²` under the passive fixture with no
+//! method §6's energy `E = ½ m |ẋ_m|² + ½ k_r |x_m − x_p|²` under the passive fixture with no
 //! hand force: bounded within 1% and decaying at ω_n T ≤ 0.05; at 1 kHz the sampled-data
 //! excess is measured and reported.
 
@@ -183,7 +183,7 @@ fn dissipation_margin_predicts_energy_growth_or_decay() {
     }
 }
 
-/// At 1 kHz a stiff spring on a light device breaks passivity transiently (SPEC §5-§6).
+/// At 1 kHz a stiff spring on a light device breaks passivity transiently (method §5–§6 (docs/method.md)).
 /// Over the same working ranges this measures the worst excess and prints it; it asserts
 /// only what holds there: every draw ends below its start.
 #[test]

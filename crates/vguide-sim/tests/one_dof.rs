@@ -1,5 +1,5 @@
-//! 1-DOF checks against the closed-form results of SPEC §6 and independent steady-state
-//! balances derived by hand from SPEC §3–§4.
+//! 1-DOF checks against the closed-form results of method §6 and independent steady-state
+//! balances derived by hand from method §3–§4 (docs/method.md).
 
 mod common;
 

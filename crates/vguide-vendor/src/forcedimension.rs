@@ -68,7 +68,7 @@ impl DhdApi {
         let loaded = loader::open(Backend::ForceDimension, explicit)?;
         let mut r = Resolver::new(&loaded.library);
         // SAFETY: each type is the function's C signature from dhdc.h
-        // (../shared/reference/vendor-apis.md); the C calling convention on Linux.
+        // (as public code that uses the vendor headers declares them); the C calling convention on Linux.
         let f = unsafe {
             (
                 r.get("dhdOpen"),

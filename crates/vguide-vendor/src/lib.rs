@@ -12,7 +12,7 @@
 //! - [`loader`]: where the libraries are looked for (`--lib`, then `VGUIDE_OPENHAPTICS_LIB` /
 //!   `VGUIDE_FORCEDIMENSION_LIB`, then the loader path) and what a miss says.
 //!
-//! Bindings are written from the facts in `../shared/reference/vendor-apis.md`; no vendor
+//! Bindings are written from the facts in the constants and signatures listed in `crates/vguide-vendor/src/openhaptics/ffi.rs` and `forcedimension.rs`; no vendor
 //! header is included. The workspace's `vguide-fake-hd` and `vguide-fake-dhd` crates are
 //! test doubles exporting the same C ABI, so this crate's FFI path runs in CI.
 

@@ -94,7 +94,7 @@ impl HdApi {
         let loaded = loader::open(Backend::OpenHaptics, explicit)?;
         let mut r = Resolver::new(&loaded.library);
         // SAFETY: each type is the function's C signature from the HD headers
-        // (../shared/reference/vendor-apis.md); the C calling convention on Linux.
+        // (as public code that uses the vendor headers declares them); the C calling convention on Linux.
         let api = unsafe {
             (
                 r.get("hdInitDevice"),
