@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use vguide_demo::import::{Units, build_guide, read_demonstration};
+use vguide_demo::import::Units;
 use vguide_demo::{Guide, ImportOptions, Shape, SynthOptions, synthesise};
 
 /// `vguide demo …`
@@ -141,15 +141,13 @@ fn import(a: &ImportArgs) -> Result<()> {
         resample_step_m: a.resample_step,
         ..ImportOptions::default()
     };
-    options.validate()?;
-    let demo = read_demonstration(&a.file, options.units)?;
-    let guide = build_guide(&demo, &options)?;
+    let guide = vguide_demo::import(&a.file, &options)?;
     guide.save(&a.out)?;
     let s = guide.summary();
     eprintln!(
         "read {} rows ({} exact duplicates dropped); path {:.4} m over {:.3} s, {} pause(s); wrote {}",
-        demo.rows_read,
-        demo.duplicates_dropped,
+        guide.provenance.rows_read,
+        guide.provenance.duplicates_dropped,
         s.length_m,
         s.duration_s,
         s.pauses.len(),

@@ -23,6 +23,14 @@ pub enum ReportError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// The scenario could not be read or is invalid.
+    #[error("in {path}: {source}")]
+    Scenario {
+        /// The scenario file.
+        path: PathBuf,
+        /// Why.
+        source: vguide_sim::SimError,
+    },
     /// The experiment failed.
     #[error(transparent)]
     Experiment(#[from] vguide_experiment::error::ExperimentError),

@@ -1,10 +1,81 @@
-//! The figure of a simulated run (`vguide simulate --plot`).
+//! A simulated run to files (`vguide simulate`): one CSV row per tick with the one column
+//! list, and optionally its figure.
 
-use std::path::Path;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
-use vguide_sim::Record;
+use vguide_sim::{COLUMNS, Record, ScenarioConfig};
 
-use crate::error::ReportError;
+use crate::error::{ReportError, io};
+
+/// What a simulated run did.
+pub struct Simulation {
+    /// Ticks simulated (rows written).
+    pub ticks: usize,
+    /// Warnings found while validating the scenario.
+    pub warnings: Vec<String>,
+    /// When a fault latched and why, if one did.
+    pub fault: Option<(f64, String)>,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+}
+
+/// Reads and validates the scenario at `config`, then (and only then) runs it, writing one
+/// row per tick to `out` and the figure to `plot`; `progress(done, total)` counts ticks.
+pub fn simulate(
+    config: &Path,
+    out: &Path,
+    plot: Option<&Path>,
+    progress: &dyn Fn(usize, usize),
+) -> Result<Simulation, ReportError> {
+    let mut scenario = ScenarioConfig::from_file(config)
+        .and_then(|c| c.build())
+        .map_err(|source| ReportError::Scenario {
+            path: config.to_path_buf(),
+            source,
+        })?;
+    let file = std::fs::File::create(out).map_err(io(out))?;
+    let mut w = std::io::BufWriter::new(file);
+    let header: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
+    let mut result = writeln!(w, "{}", header.join(","));
+    let (ticks, mut done, mut first_fault) = (scenario.ticks, 0usize, None);
+    let mut kept: Vec<Record> = Vec::new();
+    scenario.run(|r| {
+        if result.is_ok() {
+            let row: Vec<String> = r.values().iter().map(f64::to_string).collect();
+            result = writeln!(w, "{}", row.join(","));
+        }
+        if first_fault.is_none() && r.fault {
+            first_fault = Some(r.t);
+        }
+        if plot.is_some() {
+            kept.push(*r);
+        }
+        done += 1;
+        if done % (ticks / 100).max(1) == 0 {
+            progress(done, ticks);
+        }
+    });
+    result.and_then(|()| w.flush()).map_err(io(out))?;
+    let mut written = vec![out.to_path_buf()];
+    if let Some(path) = plot {
+        run_figure(path, &kept)?;
+        written.push(path.to_path_buf());
+    }
+    let fault = first_fault.map(|t| {
+        let why = scenario
+            .controller
+            .fault()
+            .map_or("unknown".into(), |f| f.to_string());
+        (t, why)
+    });
+    Ok(Simulation {
+        ticks,
+        warnings: scenario.warnings,
+        fault,
+        written,
+    })
+}
 use crate::plot::{self, Panel, Series};
 
 /// Draws master speed, `v_d` and force against time for a simulated run.

@@ -176,7 +176,12 @@ impl SessionOptions {
         }
         let duration = self.duration_s.unwrap_or(scenario.sim.duration);
         bad_option("--duration", duration, Range::Closed(1e-3, 1e6), "s")?;
-        scenario.build().map_err(|source| SessionError::Scenario {
+        // A simulated session needs every table; a real device only the controller's.
+        let built = match self.backend {
+            BackendKind::Sim => scenario.build().map(drop),
+            _ => scenario.build_controller().map(drop),
+        };
+        built.map_err(|source| SessionError::Scenario {
             origin: origin.clone(),
             source,
         })?;

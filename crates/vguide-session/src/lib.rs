@@ -27,6 +27,7 @@
 //! ```
 
 pub mod backend;
+pub mod bench;
 pub mod config;
 pub mod driver;
 pub mod error;

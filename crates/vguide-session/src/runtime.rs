@@ -85,7 +85,7 @@ fn open_sim(
 }
 
 fn open_hd(config: &SessionConfig) -> Result<Parts<HdDevice>, SessionError> {
-    let controller = build(config)?.controller;
+    let controller = build_controller(config)?;
     let api = HdApi::load(config.lib.as_deref())?;
     let note = format!(
         "openhaptics: {} (found by {})",
@@ -101,7 +101,7 @@ fn open_hd(config: &SessionConfig) -> Result<Parts<HdDevice>, SessionError> {
 }
 
 fn open_dhd(config: &SessionConfig) -> Result<Parts<DhdDevice>, SessionError> {
-    let controller = build(config)?.controller;
+    let controller = build_controller(config)?;
     let api = DhdApi::load(config.lib.as_deref())?;
     let mut notes = vec![format!(
         "forcedimension: {} (found by {})",
@@ -140,6 +140,19 @@ fn build(config: &SessionConfig) -> Result<vguide_sim::Scenario, SessionError> {
         })
 }
 
+/// The controller alone, for a real device: no simulated device is built.
+fn build_controller(
+    config: &SessionConfig,
+) -> Result<vguide_core::controller::Controller, SessionError> {
+    config
+        .scenario
+        .build_controller()
+        .map_err(|source| SessionError::Scenario {
+            origin: config.origin.clone(),
+            source,
+        })
+}
+
 /// Starts a session on the configured backend and returns its handle at once.
 pub fn start(config: SessionConfig) -> Result<SessionHandle, SessionError> {
     match config.backend {
@@ -168,17 +181,12 @@ pub fn run(
 fn log_header<D: HapticDevice>(
     config: &SessionConfig,
     device: &D,
+    controller: &vguide_core::controller::Controller,
     supervisor: &Supervisor,
 ) -> LogHeader {
     let caps = device.capabilities();
-    let (length, closed) = config
-        .scenario
-        .build()
-        .map(|s| {
-            let path = s.controller.field().path();
-            (path.length(), path.is_closed())
-        })
-        .unwrap_or((f64::NAN, false));
+    let path = controller.field().path();
+    let (length, closed) = (path.length(), path.is_closed());
     let s = &config.session;
     let config_json = json!({
         "source": config.origin,
@@ -240,7 +248,7 @@ fn launch<D: SessionDevice>(
     let writer = vguide_log::spawn_writer(
         &config.log,
         log_rx,
-        log_header(&config, &parts.device, &supervisor),
+        log_header(&config, &parts.device, &parts.controller, &supervisor),
     )?;
     let (command_tx, command_rx) = rtrb::RingBuffer::new(COMMAND_CAPACITY);
     let snapshot = Arc::new(Snapshot::default());

@@ -50,7 +50,7 @@ impl ScenarioConfig {
                 range: format!("between dt ({dt}) and 1e8 ticks"),
             });
         }
-
+        let controller = self.build_controller()?;
         let d = &self.device;
         let params = DeviceParams {
             mass: d.mass,
@@ -60,10 +60,39 @@ impl ScenarioConfig {
         check_positive("device.mass", d.mass)?;
         check_non_negative("device.damping", d.damping)?;
         check_non_negative("device.coulomb", d.coulomb)?;
-        let limit = ForceLimit::new(d.max_force).map_err(core("[device]"))?;
+        let device = SimDevice::new(
+            params,
+            point("initial.position", self.initial.position)?,
+            point("initial.velocity", self.initial.velocity)?.coords,
+        )?;
+        let input = self.build_input(controller.tracker().config())?;
+        let mut warnings = Vec::new();
+        let coupling = controller.coupling();
+        if controller.fixture().uses_proxy() {
+            if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
+                warnings.push(format!(
+                    "coupling.stiffness = {} N/m sampled at sim.dt = {dt} s is passive on its own only with device.damping above k_r·T/2 = {needed:.3} N·s/m (Colgate); device.damping is {}. The proxy's dissipation may still keep the loop stable: check the energy in the output.",
+                    coupling.stiffness, d.damping
+                ));
+            }
+        }
+        Ok(Scenario {
+            dt,
+            ticks,
+            substeps: self.sim.substeps,
+            controller,
+            device,
+            input,
+            warnings,
+        })
+    }
 
+    /// The controller alone: path, speed profile, field, fixture, coupling, force limit
+    /// (`device.max_force`) and tracking, validated. A session on a real device builds this
+    /// and no simulated device.
+    pub fn build_controller(&self) -> Result<Controller, SimError> {
+        let limit = ForceLimit::new(self.device.max_force).map_err(core("[device]"))?;
         let (fixture, coupling) = self.fixture_and_coupling()?;
-
         let (path, speed, pauses) = match self.path.kind {
             PathKind::Guide => self.load_guide()?,
             _ => {
@@ -96,31 +125,7 @@ impl ScenarioConfig {
         controller
             .set_speed_filter(f.speed_filter_hz)
             .map_err(core("[fixture]"))?;
-        let device = SimDevice::new(
-            params,
-            point("initial.position", self.initial.position)?,
-            point("initial.velocity", self.initial.velocity)?.coords,
-        )?;
-        let input = self.build_input(tracking)?;
-
-        let mut warnings = Vec::new();
-        if fixture.uses_proxy() {
-            if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
-                warnings.push(format!(
-                    "coupling.stiffness = {} N/m sampled at sim.dt = {dt} s is passive on its own only with device.damping above k_r·T/2 = {needed:.3} N·s/m (Colgate); device.damping is {}. The proxy's dissipation may still keep the loop stable: check the energy in the output.",
-                    coupling.stiffness, d.damping
-                ));
-            }
-        }
-        Ok(Scenario {
-            dt,
-            ticks,
-            substeps: self.sim.substeps,
-            controller,
-            device,
-            input,
-            warnings,
-        })
+        Ok(controller)
     }
 
     fn resolve(&self, file: &FsPath) -> PathBuf {
