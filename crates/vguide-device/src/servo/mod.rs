@@ -21,97 +21,11 @@ use crate::device::{DeviceError, HapticDevice};
 use crate::probe::ForceCell;
 pub use crate::record::TickRecord;
 use crate::snapshot::Snapshot;
-use crate::stats::{Histogram, Percentiles};
+use crate::stats::Histogram;
 use crate::supervisor::{SafetyFault, Supervisor, SupervisorInput};
 
-/// What the loop tells the logger.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LogEvent {
-    /// A tick.
-    Tick(TickRecord),
-    /// A fault latched.
-    Fault {
-        /// Seconds since start.
-        t: f64,
-        /// The fault.
-        fault: SafetyFault,
-    },
-    /// Safe engage finished: full force from now on.
-    Engaged {
-        /// Seconds since start.
-        t: f64,
-    },
-    /// A recoverable device error (the loop went on).
-    RecoverableError {
-        /// Seconds since start.
-        t: f64,
-    },
-    /// A command was applied at the start of this tick.
-    Command {
-        /// Seconds since start.
-        t: f64,
-        /// The command.
-        command: LoopCommand,
-    },
-}
-
-/// Loop settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopConfig {
-    /// Servo rate, Hz.
-    pub rate_hz: f64,
-    /// Ticks to run (`None`: until stopped).
-    pub ticks: Option<u64>,
-    /// Furthest the loop may fall behind before it skips ahead.
-    pub max_catch_up: Duration,
-    /// End the loop as soon as a fault latches (force is zero from that tick on anyway).
-    pub stop_on_fault: bool,
-    /// Time a fixture or gain change, or a pause, is blended over, s. Default 0.2.
-    pub blend_s: f64,
-}
-
-impl Default for LoopConfig {
-    fn default() -> Self {
-        Self {
-            rate_hz: 1000.0,
-            ticks: None,
-            max_catch_up: Duration::from_millis(100),
-            stop_on_fault: true,
-            blend_s: 0.2,
-        }
-    }
-}
-
-/// How a run ended and how it went.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LoopReport {
-    /// Ticks run.
-    pub ticks: u64,
-    /// Wall time from the first tick to the last, s.
-    pub elapsed_s: f64,
-    /// Ticks per second over the run.
-    pub achieved_rate_hz: f64,
-    /// Tick-to-tick periods.
-    pub period: Percentiles,
-    /// Compute time per tick.
-    pub compute: Percentiles,
-    /// `|period − nominal|` per tick.
-    pub period_error: Percentiles,
-    /// Ticks whose compute time exceeded the period.
-    pub overruns: u64,
-    /// Wake-ups more than one period late.
-    pub late_wakeups: u64,
-    /// Deadlines skipped after falling too far behind.
-    pub skipped_deadlines: u64,
-    /// Log events dropped because the logger fell behind.
-    pub dropped_log_events: u64,
-    /// Recoverable device errors.
-    pub recoverable_errors: u64,
-    /// The latched fault, if any.
-    pub fault: Option<SafetyFault>,
-    /// Why the loop stopped.
-    pub stop_reason: &'static str,
-}
+mod types;
+pub use types::{LogEvent, LoopConfig, LoopReport};
 
 /// The servo loop over any device and clock.
 pub struct ServoLoop<D: HapticDevice, C: Clock> {
