@@ -29,8 +29,10 @@ pub struct SafetyConfig {
     /// Timing fault when the mean period exceeds this multiple of the nominal one.
     /// Default 2.
     pub timing_factor: f64,
-    /// Ticks the mean period is taken over. Default 100.
-    pub timing_window_ticks: u32,
+    /// Wall time the mean period is taken over, s: the loop is judged on the ticks that
+    /// ran in each window of this length, so a stalled loop faults within two windows
+    /// however few ticks it manages. Default 0.25.
+    pub timing_window_s: f64,
     /// Time constant of the running mean of |force| compared with the device's continuous
     /// force rating, s. Default 2.
     pub continuous_window_s: f64,
@@ -51,7 +53,7 @@ impl Default for SafetyConfig {
             max_velocity_m_per_s: 1.0,
             max_stretch_m: 0.03,
             timing_factor: 2.0,
-            timing_window_ticks: 100,
+            timing_window_s: 0.25,
             continuous_window_s: 2.0,
             workspace_margin_m: 0.01,
         }
@@ -74,38 +76,62 @@ impl SafetyConfig {
     /// Checks every value for a loop running at `rate_hz`.
     pub fn validate(&self, rate_hz: f64) -> Result<(), SafetyConfigError> {
         let two_ticks_ms = 2000.0 / rate_hz;
-        let checks: [(&'static str, f64, Range); 10] = [
-            ("max_force", self.max_force_n, Range::Positive),
+        // Ranges that make physical sense for a hand-held haptic device: a limit can be
+        // tightened, never switched off (1e308 is refused, not taken as "no limit").
+        let checks: [(&'static str, f64, Range); 12] = [
+            ("max_force", self.max_force_n, Range::Closed(0.01, 50.0)),
             (
                 "max_force_rate",
                 self.max_force_rate_n_per_s,
-                Range::Positive,
+                Range::Closed(1.0, 1e5),
             ),
-            ("engage_threshold", self.engage_threshold_n, Range::Positive),
-            ("engage_ramp", self.engage_ramp_s, Range::NonNegative),
-            ("max_velocity", self.max_velocity_m_per_s, Range::Positive),
-            ("max_stretch", self.max_stretch_m, Range::Positive),
+            (
+                "engage_threshold",
+                self.engage_threshold_n,
+                Range::Closed(1e-3, 5.0),
+            ),
+            (
+                "engage_ticks",
+                f64::from(self.engage_ticks),
+                Range::Closed(1.0, 1e5),
+            ),
+            ("engage_ramp", self.engage_ramp_s, Range::Closed(0.0, 10.0)),
+            (
+                "max_velocity",
+                self.max_velocity_m_per_s,
+                Range::Closed(1e-3, 5.0),
+            ),
+            ("max_stretch", self.max_stretch_m, Range::Closed(1e-4, 0.2)),
             (
                 "continuous_window",
                 self.continuous_window_s,
-                Range::Positive,
+                Range::Closed(0.01, 600.0),
             ),
             (
                 "workspace_margin",
                 self.workspace_margin_m,
-                Range::NonNegative,
+                Range::Closed(0.0, 0.1),
             ),
             (
                 "watchdog_ms",
                 self.watchdog_ms,
-                Range::AtLeast(two_ticks_ms),
+                Range::Closed(two_ticks_ms, 1000.0),
             ),
-            ("timing_factor", self.timing_factor, Range::Above(1.0)),
+            (
+                "timing_factor",
+                self.timing_factor,
+                Range::Closed(1.01, 20.0),
+            ),
+            (
+                "timing_window",
+                self.timing_window_s,
+                Range::Closed(0.01, 10.0),
+            ),
         ];
         for (key, value, range) in checks {
             if let Err(e) = check(key, value, range) {
                 let range = if key == "watchdog_ms" {
-                    format!(">= two ticks ({two_ticks_ms} ms at {rate_hz} Hz)")
+                    format!("between two ticks ({two_ticks_ms} ms at {rate_hz} Hz) and 1000 ms")
                 } else {
                     e.range
                 };
@@ -143,6 +169,8 @@ pub struct SafetyTable {
     pub continuous_window: Option<f64>,
     /// m.
     pub workspace_margin: Option<f64>,
+    /// s.
+    pub timing_window: Option<f64>,
 }
 
 impl SafetyTable {
@@ -161,7 +189,7 @@ impl SafetyTable {
             timing_factor: self.timing_factor.unwrap_or(d.timing_factor),
             continuous_window_s: self.continuous_window.unwrap_or(d.continuous_window_s),
             workspace_margin_m: self.workspace_margin.unwrap_or(d.workspace_margin_m),
-            ..d
+            timing_window_s: self.timing_window.unwrap_or(d.timing_window_s),
         };
         config.validate(rate_hz)?;
         Ok(config)

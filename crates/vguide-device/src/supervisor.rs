@@ -142,8 +142,9 @@ pub struct Supervisor {
     engage: Engage,
     fault: Option<SafetyFault>,
     last_force: Vector,
-    mean_period_s: f64,
-    ticks: u64,
+    /// Time and ticks of the current timing window.
+    window_s: f64,
+    window_ticks: u64,
     recoverable_errors: u64,
     continuous_limit_n: f64,
     mean_force_n: f64,
@@ -170,8 +171,8 @@ impl Supervisor {
             engage: Engage::WaitingForLowForce(0),
             fault: None,
             last_force: Vector::zeros(),
-            mean_period_s: 1.0 / rate_hz,
-            ticks: 0,
+            window_s: 0.0,
+            window_ticks: 0,
             recoverable_errors: 0,
             continuous_limit_n: f64::INFINITY,
             mean_force_n: 0.0,
@@ -254,9 +255,9 @@ impl Supervisor {
         self.fault = None;
         self.engage = Engage::WaitingForLowForce(0);
         self.last_force = Vector::zeros();
-        self.mean_period_s = self.nominal_period_s;
+        self.window_s = 0.0;
+        self.window_ticks = 0;
         self.mean_force_n = 0.0;
-        self.ticks = 0;
     }
 
     /// One tick: the checks in [`Supervisor::CHECKS`] order, the first that fails latches
@@ -343,18 +344,25 @@ impl Supervisor {
         })
     }
 
+    /// The mean period over each window of `timing_window_s` of wall time: a loop that
+    /// slows down is caught within two windows, however few ticks it manages, while a single
+    /// stall of tens of milliseconds among hundreds of good ticks is not.
     fn check_timing(&mut self, input: &SupervisorInput) -> Option<SafetyFault> {
         let period = input.period.as_secs_f64();
-        if self.ticks > 0 {
-            // Exponential mean over about `timing_window_ticks` periods.
-            let w = 1.0 / f64::from(self.config.timing_window_ticks.max(1));
-            self.mean_period_s += w * (period - self.mean_period_s);
+        if period <= 0.0 {
+            return None;
         }
-        self.ticks += 1;
+        self.window_s += period;
+        self.window_ticks += 1;
+        if self.window_s < self.config.timing_window_s {
+            return None;
+        }
+        let mean = self.window_s / self.window_ticks as f64;
+        self.window_s = 0.0;
+        self.window_ticks = 0;
         let limit = self.config.timing_factor * self.nominal_period_s;
-        let warmed_up = self.ticks > u64::from(self.config.timing_window_ticks);
-        (warmed_up && self.mean_period_s > limit).then_some(SafetyFault::Timing {
-            mean_ms: self.mean_period_s * 1e3,
+        (mean > limit).then_some(SafetyFault::Timing {
+            mean_ms: mean * 1e3,
             nominal_ms: self.nominal_period_s * 1e3,
             factor: self.config.timing_factor,
         })

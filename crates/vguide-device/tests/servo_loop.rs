@@ -137,6 +137,9 @@ struct Scripted {
     clock: FakeClock,
     reads: u64,
     last_force: Vector,
+    /// The largest force ever commanded: the zero-force checks below mean something only
+    /// because the controller really asked for force first.
+    max_force: f64,
     disabled: bool,
     fail_at: Option<(u64, ErrorKind)>,
     stale_after: Option<u64>,
@@ -204,6 +207,7 @@ impl HapticDevice for Scripted {
     }
     fn command_force(&mut self, force_n: Vector) -> Result<(), ScriptedError> {
         self.last_force = force_n;
+        self.max_force = self.max_force.max(force_n.norm());
         Ok(())
     }
 }
@@ -213,14 +217,62 @@ fn run_scripted(
     clock: FakeClock,
     stop: Arc<AtomicBool>,
 ) -> (vguide_device::servo::LoopReport, Scripted) {
-    let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
+    // The 0.4 N push engages (below the 0.5 N threshold) and ramps in over 0.5 s.
+    let safety = SafetyConfig {
+        engage_threshold_n: 0.5,
+        ..SafetyConfig::default()
+    };
+    let supervisor = Supervisor::new(safety, 1000.0, 3.3).unwrap();
     let config = LoopConfig {
         ticks: Some(5000),
         ..LoopConfig::default()
     };
-    let mut servo = ServoLoop::new(device, controller(), supervisor, clock, config).with_stop(stop);
+    let mut servo =
+        ServoLoop::new(device, pushing_controller(), supervisor, clock, config).with_stop(stop);
     let report = servo.run_guarded();
     (report, servo.device)
+}
+
+/// A controller that asks for a steady 0.4 N push along the path from a resting device (the
+/// impedance fixture without speed guidance), so the device is really asked for force.
+fn pushing_controller() -> Controller {
+    let push = Fixture::Impedance(SpeedLoopParams {
+        speed_guidance: false,
+        k_pf: 0.0,
+        f_push: 0.4,
+    });
+    vguide_testkit::ControllerBuilder::circle(0.05)
+        .fixture(push)
+        .end_ramp(0.0)
+        .build()
+}
+
+/// The device was pushed with about 0.4 N, then left at exactly zero and disabled.
+fn ended_at_zero_after_pushing(device: &Scripted) {
+    assert!(
+        (device.max_force - 0.4).abs() < 1e-9,
+        "the device was asked for force first: {}",
+        device.max_force
+    );
+    assert_eq!(
+        device.last_force,
+        Vector::zeros(),
+        "the last command is zero"
+    );
+    assert!(device.disabled, "force output turned off");
+}
+
+#[test]
+fn reaching_the_duration_ends_with_zero_force_and_the_device_disabled() {
+    let clock = FakeClock::new();
+    let device = Scripted {
+        clock: clock.clone(),
+        ..Scripted::default()
+    };
+    let (report, device) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
+    assert_eq!(report.stop_reason, "duration reached");
+    assert_eq!(report.fault, None);
+    ended_at_zero_after_pushing(&device);
 }
 
 #[test]
@@ -234,8 +286,7 @@ fn a_panic_inside_the_loop_still_ends_with_zero_force_and_the_device_disabled() 
     let (report, device) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
     assert_eq!(report.stop_reason, "panic");
     assert!(matches!(report.fault, Some(SafetyFault::Stopped { .. })));
-    assert_eq!(device.last_force, Vector::zeros());
-    assert!(device.disabled);
+    ended_at_zero_after_pushing(&device);
 }
 
 #[test]
@@ -250,8 +301,7 @@ fn a_stop_request_ends_with_zero_force_and_the_device_disabled() {
     let (report, device) = run_scripted(device, clock, stop);
     assert_eq!(report.stop_reason, "stopped");
     assert_eq!(report.ticks, 1500);
-    assert_eq!(device.last_force, Vector::zeros());
-    assert!(device.disabled);
+    ended_at_zero_after_pushing(&device);
 }
 
 #[test]
@@ -272,8 +322,7 @@ fn a_fatal_device_error_mid_run_latches_and_stops_with_zero_force() {
         })
     ));
     assert_eq!(report.ticks, 1200, "the faulting tick is the last");
-    assert_eq!(device.last_force, Vector::zeros());
-    assert!(device.disabled);
+    ended_at_zero_after_pushing(&device);
 }
 
 #[test]
@@ -296,7 +345,7 @@ fn a_device_that_stops_updating_trips_the_watchdog() {
         "tripped at tick {}",
         report.ticks
     );
-    assert_eq!(device.last_force, Vector::zeros());
+    ended_at_zero_after_pushing(&device);
 }
 
 #[test]

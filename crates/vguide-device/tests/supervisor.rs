@@ -77,7 +77,7 @@ fn cut_within_one_tick(s: &mut Supervisor, input: SupervisorInput) {
 fn saturation_uses_the_lower_limit_and_keeps_direction() {
     let config = SafetyConfig {
         max_force_n: 5.0,
-        max_force_rate_n_per_s: 1e9,
+        max_force_rate_n_per_s: 1e5,
         ..SafetyConfig::default()
     };
     let (mut s, now) = engaged(config);
@@ -129,7 +129,7 @@ fn force_rate_is_limited_per_tick() {
 fn safe_engage_waits_for_three_small_ticks_then_ramps() {
     let config = SafetyConfig {
         engage_ramp_s: 0.1,
-        max_force_rate_n_per_s: 1e9,
+        max_force_rate_n_per_s: 1e5,
         ..SafetyConfig::default()
     };
     let mut s = Supervisor::new(config, RATE, 3.3).unwrap();
@@ -202,42 +202,155 @@ fn proxy_stretch_limit_cuts_force() {
     check_latched(s, i.now, |f| matches!(f, SafetyFault::Stretch { .. }));
 }
 
-#[test]
-fn timing_fault_when_the_mean_period_exceeds_twice_nominal() {
-    let (mut s, mut now) = engaged(SafetyConfig::default());
-    // Occasional long periods (a 20 ms stall) do not trip it.
-    now += Duration::from_millis(20);
-    let mut i = input(now, Vector::new(1.0, 0.0, 0.0));
-    i.period = Duration::from_millis(20);
-    assert!(s.step(&i).force.norm() > 0.0);
-    // A loop running at 2.5 ms periods does, within the averaging window.
-    let mut tripped_at = None;
-    for k in 0..1000 {
-        now += Duration::from_micros(2500);
-        let mut i = input(now, Vector::new(1.0, 0.0, 0.0));
-        i.period = Duration::from_micros(2500);
+/// Steps `s` with periods of `period` from `now`; the tick index and the time at which a
+/// fault latched, if one did within `max_ticks`.
+fn run_at_period(
+    s: &mut Supervisor,
+    now: &mut Duration,
+    period: Duration,
+    max_ticks: usize,
+) -> Option<(usize, Duration)> {
+    let start = *now;
+    for k in 0..max_ticks {
+        *now += period;
+        let mut i = input(*now, Vector::new(1.0, 0.0, 0.0));
+        i.period = period;
         let out = s.step(&i);
         if out.new_fault.is_some() {
             assert_eq!(out.force, Vector::zeros());
-            tripped_at = Some(k);
-            break;
+            return Some((k, *now - start));
         }
     }
-    assert!(tripped_at.is_some_and(|k| k < 200), "{tripped_at:?}");
+    None
+}
+
+#[test]
+fn timing_fault_when_the_mean_period_exceeds_twice_nominal() {
+    let (mut s, mut now) = engaged(SafetyConfig::default());
+    // Stalls of 20 ms and 67 ms among good ticks (as this VM has) do not trip it.
+    for stall_ms in [20, 67] {
+        now += Duration::from_millis(stall_ms);
+        let mut i = input(now, Vector::new(1.0, 0.0, 0.0));
+        i.period = Duration::from_millis(stall_ms);
+        assert!(
+            s.step(&i).force.norm() > 0.0,
+            "a {stall_ms} ms stall tripped it"
+        );
+        assert_eq!(run_at_period(&mut s, &mut now, T, 1000), None);
+    }
+    // A loop running at 2.5 ms periods does, within two 0.25 s windows.
+    let tripped = run_at_period(&mut s, &mut now, Duration::from_micros(2500), 1000);
+    assert!(
+        tripped.is_some_and(|(_, t)| t <= Duration::from_millis(500)),
+        "{tripped:?}"
+    );
     check_latched(s, now, |f| matches!(f, SafetyFault::Timing { .. }));
 }
 
 #[test]
+fn a_loop_stalled_to_17_hz_faults_on_time_not_on_a_tick_count() {
+    // Counting 100 ticks, a 17 Hz loop ran 5.8 s before the fault; judged on wall time it
+    // faults within two windows (0.5 s), after a handful of ticks.
+    let (mut s, mut now) = engaged(SafetyConfig::default());
+    let tripped = run_at_period(&mut s, &mut now, Duration::from_micros(58_800), 1000);
+    let (ticks, t) = tripped.expect("the timing fault latches");
+    assert!(t <= Duration::from_millis(560), "after {t:?}");
+    assert!(ticks < 10, "after {ticks} ticks");
+    check_latched(s, now, |f| matches!(f, SafetyFault::Timing { .. }));
+}
+
+#[test]
+fn safety_limits_can_be_tightened_but_not_switched_off() {
+    let d = SafetyConfig::default();
+    let cases: [(&str, SafetyConfig); 7] = [
+        (
+            "max_force",
+            SafetyConfig {
+                max_force_n: 1e308,
+                ..d
+            },
+        ),
+        (
+            "watchdog_ms",
+            SafetyConfig {
+                watchdog_ms: 1e308,
+                ..d
+            },
+        ),
+        (
+            "max_velocity",
+            SafetyConfig {
+                max_velocity_m_per_s: 1e308,
+                ..d
+            },
+        ),
+        (
+            "max_stretch",
+            SafetyConfig {
+                max_stretch_m: 1e308,
+                ..d
+            },
+        ),
+        (
+            "timing_factor",
+            SafetyConfig {
+                timing_factor: 1e308,
+                ..d
+            },
+        ),
+        (
+            "engage_ticks",
+            SafetyConfig {
+                engage_ticks: 0,
+                engage_ramp_s: 0.0,
+                ..d
+            },
+        ),
+        (
+            "max_force_rate",
+            SafetyConfig {
+                max_force_rate_n_per_s: f64::INFINITY,
+                ..d
+            },
+        ),
+    ];
+    for (key, config) in cases {
+        let e = Supervisor::new(config, 1000.0, 3.3).unwrap_err();
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.to_string().contains("must be"), "{e}");
+    }
+    let tighter = SafetyConfig {
+        max_force_n: 1.0,
+        max_velocity_m_per_s: 0.3,
+        ..d
+    };
+    assert_eq!(
+        Supervisor::new(tighter, 1000.0, 3.3).unwrap().force_limit(),
+        1.0
+    );
+}
+
+#[test]
 fn non_finite_values_cut_force_and_latch() {
-    for which in 0..3 {
+    for (which, what) in [
+        "requested force",
+        "device velocity",
+        "proxy stretch",
+        "device position",
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let (mut s, now) = engaged(SafetyConfig::default());
         let mut i = input(now + T, Vector::new(1.0, 0.0, 0.0));
         match which {
             0 => i.requested = Vector::new(f64::NAN, 0.0, 0.0),
             1 => i.velocity = Vector::new(0.0, f64::INFINITY, 0.0),
-            _ => i.stretch_m = f64::NAN,
+            2 => i.stretch_m = f64::NAN,
+            _ => i.position = vguide_core::path::Point::new(0.0, f64::NAN, 0.0),
         }
         cut_within_one_tick(&mut s, i);
+        assert_eq!(s.fault(), Some(SafetyFault::NonFinite { what }), "{what}");
         check_latched(s, i.now, |f| matches!(f, SafetyFault::NonFinite { .. }));
     }
 }
