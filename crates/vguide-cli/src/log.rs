@@ -92,10 +92,27 @@ pub fn run(command: &Command) -> Result<()> {
             } else {
                 print_summary(file, &s);
             }
+            if let Some(why) = &s.damaged {
+                anyhow::bail!(
+                    "{} is damaged ({why}); the summary covers only what precedes the damage",
+                    file.display()
+                );
+            }
         }
         Command::Export { file, csv } => {
-            let rows = vguide_log::export_csv(file, csv)?;
+            let (rows, integrity) = vguide_log::export_csv(file, csv)?;
             eprintln!("wrote {rows} rows to {}", csv.display());
+            match integrity {
+                vguide_log::Integrity::Complete => {}
+                vguide_log::Integrity::CutShort => eprintln!(
+                    "warning: {} was cut short (a killed run): exported up to its last complete chunk",
+                    file.display()
+                ),
+                vguide_log::Integrity::Damaged(why) => anyhow::bail!(
+                    "{} is damaged ({why}): exported only the {rows} rows before the damage",
+                    file.display()
+                ),
+            }
         }
     }
     Ok(())

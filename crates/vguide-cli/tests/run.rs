@@ -250,6 +250,17 @@ fn a_file_that_is_not_mcap_is_refused() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(!csv.exists(), "no output is made from a bad input");
+    // An earlier file is never destroyed by a bad input (a typo in the log's name here).
+    let keep = dir.join("keep.csv");
+    std::fs::write(&keep, "data\n").unwrap();
+    let out = vguide()
+        .args(["log", "export", "--csv", keep.to_str().unwrap()])
+        .arg(dir.join("typo.mcap"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("typo.mcap"));
+    assert_eq!(std::fs::read_to_string(&keep).unwrap(), "data\n");
 }
 
 fn start_long_run(log: &Path) -> std::process::Child {

@@ -195,10 +195,18 @@ impl Guide {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-        std::fs::write(path, text).map_err(|source| DemoError::Io {
+        // Written beside the target and renamed over it: a failure leaves any earlier
+        // file whole.
+        let io = |source| DemoError::Io {
             path: path.to_path_buf(),
             source,
-        })
+        };
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+        let mut tmp =
+            tempfile::NamedTempFile::new_in(dir.unwrap_or(FsPath::new("."))).map_err(io)?;
+        std::io::Write::write_all(&mut tmp, text.as_bytes()).map_err(io)?;
+        tmp.persist(path).map_err(|e| io(e.error))?;
+        Ok(())
     }
 
     /// Length, duration, speeds and pauses.

@@ -13,7 +13,7 @@ pub mod schema;
 pub mod writer;
 
 pub use reader::{
-    LogSummary, TrialSummary, export_csv, read_config, read_metadata, records, summarise,
+    Integrity, LogSummary, TrialSummary, export_csv, read_config, read_metadata, records, summarise,
 };
 pub use writer::{LogError, LogHeader, WriterHandle, spawn_writer};
 

@@ -58,6 +58,8 @@ pub struct LogSummary {
     pub metadata: BTreeMap<String, String>,
     /// True when the file ended early (no footer): a killed run.
     pub truncated: bool,
+    /// Why the file counts as damaged, if it does (it was read up to the bad record).
+    pub damaged: Option<String>,
 }
 
 fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
@@ -96,17 +98,32 @@ pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, LogError> 
     Ok(BTreeMap::new())
 }
 
-/// Calls `each(topic, json)` for every message that could be read; true if cut short.
-fn for_each_message(path: &Path, mut each: impl FnMut(&str, &Value)) -> Result<bool, LogError> {
+/// How much of a log could be read.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub enum Integrity {
+    /// Every record read, footer present.
+    Complete,
+    /// The file ends early (a killed run): read up to its last complete chunk.
+    CutShort,
+    /// The file is whole but a record failed its check (a chunk's CRC, say): read up to it.
+    Damaged(String),
+}
+
+/// Calls `each(topic, json)` for every message that could be read, chunk CRCs checked.
+fn for_each_message(
+    path: &Path,
+    mut each: impl FnMut(&str, &Value),
+) -> Result<Integrity, LogError> {
     let bytes = read_file(path)?;
     let mut options = enumset::EnumSet::new();
     options.insert(mcap::read::Options::IgnoreEndMagic);
+    options.insert(mcap::read::Options::ValidateChunkCrcs);
     let stream =
         mcap::MessageStream::new_with_options(&bytes, options).map_err(|e| LogError::Mcap {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-    let mut truncated = false;
+    let whole = bytes.len() > 8 && bytes.ends_with(mcap::MAGIC);
     for message in stream {
         match message {
             Ok(m) => {
@@ -114,13 +131,15 @@ fn for_each_message(path: &Path, mut each: impl FnMut(&str, &Value)) -> Result<b
                     each(&m.channel.topic, &v);
                 }
             }
-            Err(_) => {
-                truncated = true;
-                break;
-            }
+            Err(e) if whole => return Ok(Integrity::Damaged(e.to_string())),
+            Err(_) => return Ok(Integrity::CutShort),
         }
     }
-    Ok(truncated || !bytes.ends_with(mcap::MAGIC))
+    Ok(if whole {
+        Integrity::Complete
+    } else {
+        Integrity::CutShort
+    })
 }
 
 /// A state message back as a record (missing or null values are NaN).
@@ -282,7 +301,7 @@ pub fn summarise(path: &Path) -> Result<LogSummary, LogError> {
         ),
         ..Totals::default()
     };
-    let truncated = for_each_message(path, |topic, v| {
+    let integrity = for_each_message(path, |topic, v| {
         if topic == STATE_TOPIC {
             totals.state(&record_from_json(v));
         } else if topic == EVENTS_TOPIC {
@@ -313,7 +332,11 @@ pub fn summarise(path: &Path) -> Result<LogSummary, LogError> {
         s_max: totals.s_max,
         trials,
         metadata,
-        truncated,
+        truncated: integrity == Integrity::CutShort,
+        damaged: match integrity {
+            Integrity::Damaged(why) => Some(why),
+            _ => None,
+        },
     })
 }
 
@@ -339,21 +362,25 @@ pub fn records(path: &Path) -> Result<Vec<TickRecord>, LogError> {
     Ok(out)
 }
 
-/// Writes the state messages as CSV with `vguide simulate`'s columns; returns the rows.
-/// The log is checked before the output is created.
-pub fn export_csv(path: &Path, out: &Path) -> Result<u64, LogError> {
+/// Writes the state messages as CSV with `vguide simulate`'s columns; returns the rows and
+/// how much of the log could be read. The log is checked before anything is written, and
+/// the CSV is written beside `out` and renamed over it only when complete, so a bad input
+/// or a failure never destroys an earlier file.
+pub fn export_csv(path: &Path, out: &Path) -> Result<(u64, Integrity), LogError> {
     use std::io::Write;
     read_file(path)?;
     let io = |source| LogError::Io {
         path: out.to_path_buf(),
         source,
     };
-    let mut w = std::io::BufWriter::new(std::fs::File::create(out).map_err(io)?);
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
+    let tmp = tempfile::NamedTempFile::new_in(dir.unwrap_or(Path::new("."))).map_err(io)?;
+    let mut w = std::io::BufWriter::new(tmp);
     let header: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     writeln!(w, "{}", header.join(",")).map_err(io)?;
     let mut rows = 0u64;
     let mut error = None;
-    for_each_message(path, |topic, v| {
+    let integrity = for_each_message(path, |topic, v| {
         if topic != STATE_TOPIC || error.is_some() {
             return;
         }
@@ -370,6 +397,7 @@ pub fn export_csv(path: &Path, out: &Path) -> Result<u64, LogError> {
     if let Some(e) = error {
         return Err(io(e));
     }
-    w.flush().map_err(io)?;
-    Ok(rows)
+    let tmp = w.into_inner().map_err(|e| io(e.into_error()))?;
+    tmp.persist(out).map_err(|e| io(e.error))?;
+    Ok((rows, integrity))
 }

@@ -36,6 +36,12 @@ pub enum LogError {
         /// What went wrong.
         message: String,
     },
+    /// Another session is writing this log.
+    #[error("{path}: another session is writing this log; give each session its own --log")]
+    InUse {
+        /// The file.
+        path: PathBuf,
+    },
     /// The file is not an MCAP file at all.
     #[error(
         "{path}: not an MCAP file (it does not start with the MCAP magic bytes); give a session log written by `vguide run`"
@@ -94,6 +100,30 @@ pub fn tick_json(r: &TickRecord) -> Value {
 
 type McapWriter = mcap::Writer<BufWriter<File>>;
 
+/// Opens `path` for a new log, holding an exclusive lock on it for as long as the file is
+/// open: a second session given the same path is refused before it truncates anything.
+fn open_exclusive(path: &Path) -> Result<File, LogError> {
+    use std::os::fd::AsRawFd;
+    let io = |source| LogError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(io)?;
+    // SAFETY: `file` owns a valid descriptor for the duration of the call.
+    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+        return Err(LogError::InUse {
+            path: path.to_path_buf(),
+        });
+    }
+    file.set_len(0).map_err(io)?;
+    Ok(file)
+}
+
 /// An open file with its channels.
 struct Sink {
     path: PathBuf,
@@ -123,10 +153,7 @@ impl Sink {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
-        let file = File::create(path).map_err(|source| LogError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let file = open_exclusive(path)?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Lz4))
             .profile("")

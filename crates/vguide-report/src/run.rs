@@ -34,8 +34,11 @@ pub fn simulate(
             path: config.to_path_buf(),
             source,
         })?;
-    let file = std::fs::File::create(out).map_err(io(out))?;
-    let mut w = std::io::BufWriter::new(file);
+    // Written beside `out` and renamed over it when complete: a failure leaves an earlier
+    // file whole.
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
+    let tmp = tempfile::NamedTempFile::new_in(dir.unwrap_or(Path::new("."))).map_err(io(out))?;
+    let mut w = std::io::BufWriter::new(tmp);
     let header: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     let mut result = writeln!(w, "{}", header.join(","));
     let (ticks, mut done, mut first_fault) = (scenario.ticks, 0usize, None);
@@ -56,7 +59,9 @@ pub fn simulate(
             progress(done, ticks);
         }
     });
-    result.and_then(|()| w.flush()).map_err(io(out))?;
+    result.map_err(io(out))?;
+    let tmp = w.into_inner().map_err(|e| io(out)(e.into_error()))?;
+    tmp.persist(out).map_err(|e| io(out)(e.error))?;
     let mut written = vec![out.to_path_buf()];
     if let Some(path) = plot {
         run_figure(path, &kept)?;
