@@ -11,7 +11,7 @@ use crate::range::Range;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CoreError {
     /// A scalar parameter is outside its valid range (or not finite).
-    #[error("{name} = {value}: must be {range}")]
+    #[error("{name} = {}: must be {range}", crate::range::number(*value))]
     OutOfRange {
         /// Parameter name.
         name: &'static str,

@@ -42,9 +42,9 @@ impl Range {
     /// The range in words, as error messages give it.
     pub fn words(&self) -> String {
         match *self {
-            Range::Closed(lo, hi) => format!("in [{lo}, {hi}]"),
-            Range::Above(x) => format!("> {x}"),
-            Range::AtLeast(x) => format!(">= {x}"),
+            Range::Closed(lo, hi) => format!("in [{}, {}]", number(lo), number(hi)),
+            Range::Above(x) => format!("> {}", number(x)),
+            Range::AtLeast(x) => format!(">= {}", number(x)),
             fixed => fixed.fixed_words().unwrap_or_default().to_string(),
         }
     }
@@ -61,6 +61,24 @@ impl Range {
     }
 }
 
+/// A number as error messages print it: plainly between 1e-4 and 1e7, in exponent form
+/// outside (so 1e308 is `1e308`, not 309 digits).
+///
+/// ```
+/// use vguide_core::range::number;
+/// assert_eq!(number(0.25), "0.25");
+/// assert_eq!(number(1e308), "1e308");
+/// assert_eq!(number(1e-9), "1e-9");
+/// ```
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e7).contains(&a) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A value outside its range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RangeError {
@@ -74,7 +92,13 @@ pub struct RangeError {
 
 impl fmt::Display for RangeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {}: must be {}", self.name, self.value, self.range)
+        write!(
+            f,
+            "{} = {}: must be {}",
+            self.name,
+            number(self.value),
+            self.range
+        )
     }
 }
 

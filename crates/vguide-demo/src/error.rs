@@ -57,15 +57,11 @@ pub enum DemoError {
 fn in_range(name: &'static str, v: f64, range: Range) -> Result<f64, DemoError> {
     check(name, v, range).map_err(|e| DemoError::Option {
         name,
-        value: v.to_string(),
+        value: vguide_core::range::number(v),
         range: e.range,
     })
 }
 
-pub(crate) fn check_positive(name: &'static str, v: f64) -> Result<f64, DemoError> {
-    in_range(name, v, Range::Positive)
-}
-
-pub(crate) fn check_non_negative(name: &'static str, v: f64) -> Result<f64, DemoError> {
-    in_range(name, v, Range::NonNegative)
+pub(crate) fn check_within(name: &'static str, v: f64, lo: f64, hi: f64) -> Result<f64, DemoError> {
+    in_range(name, v, Range::Closed(lo, hi))
 }

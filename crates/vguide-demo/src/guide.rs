@@ -64,6 +64,11 @@ pub struct GuidePause {
     pub dwell_s: f64,
 }
 
+/// Largest speed a guide may hold, m/s.
+pub const MAX_SPEED: f64 = 5.0;
+/// Largest guide file read, bytes.
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+
 /// A guide: a demonstration turned into a path, a speed profile and pauses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Guide {
@@ -157,6 +162,7 @@ impl Guide {
                 )));
             }
         }
+        self.check_derived(origin)?;
         for (i, p) in self.pauses.iter().enumerate() {
             if !(p.s.is_finite() && p.s >= 0.0 && p.s <= self.s[n - 1] + 1e-9) {
                 return Err(bad(format!(
@@ -177,6 +183,15 @@ impl Guide {
 
     /// Reads and validates a guide file.
     pub fn load(path: &FsPath) -> Result<Self, DemoError> {
+        let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        if size > MAX_FILE_BYTES {
+            return Err(DemoError::Guide {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{size} bytes: larger than any guide vguide writes ({MAX_FILE_BYTES} bytes)"
+                ),
+            });
+        }
         let text = std::fs::read_to_string(path).map_err(|source| DemoError::Io {
             path: path.to_path_buf(),
             source,
@@ -187,6 +202,55 @@ impl Guide {
         })?;
         guide.validate(path)?;
         Ok(guide)
+    }
+
+    /// The fields derived from the points are recomputed and must agree: `s` starts at 0
+    /// and grows by each chord's length, `length_m` is the last `s`, `duration_s` is a
+    /// positive time that holds every dwell, and speeds are ones a hand makes.
+    fn check_derived(&self, origin: &FsPath) -> Result<(), DemoError> {
+        let bad = |message: String| DemoError::Guide {
+            path: origin.to_path_buf(),
+            message,
+        };
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 + 1e-6 * b.abs();
+        if !close(self.s[0], 0.0) {
+            return Err(bad(format!("s[0] = {}: must be 0", self.s[0])));
+        }
+        for i in 1..self.s.len() {
+            let (a, b) = (&self.points[i - 1], &self.points[i]);
+            let chord =
+                ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+            if !close(self.s[i] - self.s[i - 1], chord) {
+                return Err(bad(format!(
+                    "s[{i}] - s[{}] = {} disagrees with the distance between points {} and {i} ({chord})",
+                    i - 1,
+                    self.s[i] - self.s[i - 1],
+                    i - 1
+                )));
+            }
+        }
+        let last = self.s[self.s.len() - 1];
+        if !close(self.length_m, last) {
+            return Err(bad(format!(
+                "length_m = {}: must equal the path's arclength {last}",
+                self.length_m
+            )));
+        }
+        let dwell: f64 = self.pauses.iter().map(|p| p.dwell_s).sum();
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 1e5)
+            || self.duration_s < dwell
+        {
+            return Err(bad(format!(
+                "duration_s = {}: must be in (0, 1e5] s and hold the pauses' {dwell} s",
+                self.duration_s
+            )));
+        }
+        if let Some((i, v)) = self.speed.iter().enumerate().find(|(_, v)| **v > MAX_SPEED) {
+            return Err(bad(format!(
+                "speed[{i}] = {v}: faster than a hand guides a stylus ({MAX_SPEED} m/s)"
+            )));
+        }
+        Ok(())
     }
 
     /// Writes the guide as JSON.

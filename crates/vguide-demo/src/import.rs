@@ -14,7 +14,7 @@
 
 use std::path::{Path as FsPath, PathBuf};
 
-use crate::error::{DemoError, check_non_negative, check_positive};
+use crate::error::{DemoError, check_within};
 use crate::guide::Guide;
 pub use crate::pipeline::build_guide;
 
@@ -83,8 +83,9 @@ impl Default for ImportOptions {
 impl ImportOptions {
     /// Checks every option's range.
     pub fn validate(&self) -> Result<(), DemoError> {
-        check_positive("--position-window", self.position_window_s)?;
-        check_positive("--speed-window", self.speed_window_s)?;
+        // Ranges for a hand-held device recorded at 10 Hz to 10 kHz.
+        check_within("--position-window", self.position_window_s, 1e-4, 10.0)?;
+        check_within("--speed-window", self.speed_window_s, 1e-4, 10.0)?;
         if !(1..=crate::smooth::MAX_ORDER).contains(&self.filter_order) {
             return Err(DemoError::Option {
                 name: "--filter-order",
@@ -92,10 +93,10 @@ impl ImportOptions {
                 range: format!("1 to {}", crate::smooth::MAX_ORDER),
             });
         }
-        check_non_negative("--pause-speed", self.pause_speed)?;
-        check_positive("--pause-min", self.pause_min_s)?;
-        check_positive("--resample-step", self.resample_step_m)?;
-        check_non_negative("--min-extent", self.min_extent_m)?;
+        check_within("--pause-speed", self.pause_speed, 0.0, 1.0)?;
+        check_within("--pause-min", self.pause_min_s, 1e-3, 600.0)?;
+        check_within("--resample-step", self.resample_step_m, 1e-5, 0.1)?;
+        check_within("--min-extent", self.min_extent_m, 0.0, 1.0)?;
         Ok(())
     }
 }

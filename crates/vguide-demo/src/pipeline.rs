@@ -29,7 +29,45 @@ fn demo_error(demo: &Demonstration, message: String) -> DemoError {
     }
 }
 
-/// Refuses a demonstration whose bounding box is smaller than `min_extent_m`.
+/// Largest motion a hand-held device makes, m (the diagonal of its bounding box).
+pub const MAX_EXTENT_M: f64 = 3.0;
+/// Fastest mean moving speed of a hand-held motion, m/s.
+pub const MAX_MEAN_SPEED: f64 = 3.0;
+
+fn units_hint(demo: &Demonstration) -> &'static str {
+    if demo.units == crate::import::Units::Metres {
+        ": is the file in millimetres? Import it with --units mm"
+    } else {
+        ""
+    }
+}
+
+/// Refuses a mean moving speed no hand makes.
+fn check_speed(
+    demo: &Demonstration,
+    speed: &[f64],
+    options: &ImportOptions,
+) -> Result<(), DemoError> {
+    let moving: Vec<f64> = speed
+        .iter()
+        .copied()
+        .filter(|v| *v >= options.pause_speed)
+        .collect();
+    let mean = moving.iter().sum::<f64>() / moving.len().max(1) as f64;
+    if mean > MAX_MEAN_SPEED {
+        return Err(demo_error(
+            demo,
+            format!(
+                "the motion moves at {mean:.2} m/s on average, faster than a hand guides a stylus ({MAX_MEAN_SPEED} m/s){}",
+                units_hint(demo)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a demonstration whose bounding box is smaller than `min_extent_m` or larger than
+/// a hand-held device reaches.
 fn check_motion(demo: &Demonstration, options: &ImportOptions) -> Result<(), DemoError> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
@@ -40,6 +78,15 @@ fn check_motion(demo: &Demonstration, options: &ImportOptions) -> Result<(), Dem
         }
     }
     let extent = distance(&lo, &hi);
+    if extent > MAX_EXTENT_M {
+        return Err(demo_error(
+            demo,
+            format!(
+                "the motion spans {extent:.1} m, more than a hand-held haptic device reaches ({MAX_EXTENT_M} m){}",
+                units_hint(demo)
+            ),
+        ));
+    }
     if extent < options.min_extent_m {
         return Err(demo_error(
             demo,
@@ -316,6 +363,7 @@ pub fn build_guide(demo: &Demonstration, options: &ImportOptions) -> Result<Guid
     let half = half_window_for(t, options.position_window_s);
     let smoothed = smooth(t, &demo.p, half, options.filter_order);
     let speed = speed_of(t, &smoothed, options);
+    check_speed(demo, &speed, options)?;
     let collapsed = collapse_pauses(&smoothed, &speed, &find_pauses(t, &speed, options));
     let cum = chord_arclength(&collapsed.points);
     let total = *cum.last().unwrap_or(&0.0);

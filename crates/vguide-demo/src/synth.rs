@@ -13,7 +13,7 @@ use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 use vguide_core::prelude::*;
 
-use crate::error::{DemoError, check_non_negative, check_positive};
+use crate::error::{DemoError, check_within};
 
 /// The shapes `synth` can draw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -195,6 +195,9 @@ impl Leg {
     }
 }
 
+/// Most samples a synthetic demonstration may have.
+pub const MAX_SAMPLES: f64 = 2e7;
+
 /// The pauses sorted by arclength, each checked to lie strictly inside the path.
 fn checked_pauses(options: &SynthOptions, length: f64) -> Result<Vec<(f64, f64)>, DemoError> {
     let mut pauses = options.pauses.clone();
@@ -207,7 +210,7 @@ fn checked_pauses(options: &SynthOptions, length: f64) -> Result<Vec<(f64, f64)>
                 range: format!("an arclength strictly inside (0, {length:.4}) m"),
             });
         }
-        check_non_negative("--pause dwell", dwell)?;
+        check_within("--pause dwell", dwell, 0.0, 600.0)?;
     }
     Ok(pauses)
 }
@@ -239,11 +242,12 @@ fn phases(options: &SynthOptions, length: f64, pauses: &[(f64, f64)]) -> Vec<(f6
 
 /// Makes a synthetic demonstration.
 pub fn synthesise(options: &SynthOptions) -> Result<Synthetic, DemoError> {
-    check_positive("--size", options.size)?;
-    check_positive("--rate", options.rate_hz)?;
-    check_positive("--speed", options.speed)?;
-    check_non_negative("--noise-mm", options.noise_m)?;
-    check_non_negative("--ramp", options.ramp_s)?;
+    // What a hand-held device and its recorder do.
+    check_within("--size", options.size, 1e-3, 1.0)?;
+    check_within("--rate", options.rate_hz, 1.0, 10_000.0)?;
+    check_within("--speed", options.speed, 1e-3, 2.0)?;
+    check_within("--noise-mm", options.noise_m, 0.0, 0.01)?;
+    check_within("--ramp", options.ramp_s, 0.0, 10.0)?;
     let shape = Polyline::new(options.shape.points(options.size), false).map_err(|e| {
         DemoError::Option {
             name: "--shape",
@@ -255,6 +259,16 @@ pub fn synthesise(options: &SynthOptions) -> Result<Synthetic, DemoError> {
     let pauses = checked_pauses(options, length)?;
     let phases = phases(options, length, &pauses);
     let duration = phases.last().map_or(0.0, |ph| ph.1);
+    let samples = duration * options.rate_hz;
+    if samples > MAX_SAMPLES {
+        return Err(DemoError::Option {
+            name: "--rate",
+            value: options.rate_hz.to_string(),
+            range: format!(
+                "low enough for at most {MAX_SAMPLES:e} samples: {duration:.0} s at this rate makes {samples:.3e}"
+            ),
+        });
+    }
     let s_at = |t: f64| {
         let k = phases.partition_point(|ph| ph.1 < t).min(phases.len() - 1);
         let (start, _, leg) = &phases[k];

@@ -62,7 +62,7 @@ impl Default for SafetyConfig {
 
 /// A safety configuration value out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("safety.{key} = {value}: must be {range}")]
+#[error("safety.{key} = {}: must be {range}", vguide_core::range::number(*value))]
 pub struct SafetyConfigError {
     /// The key.
     pub key: &'static str,

@@ -70,7 +70,7 @@ impl From<RangeError> for SimError {
     fn from(e: RangeError) -> Self {
         SimError::OutOfRange {
             key: e.name,
-            value: e.value.to_string(),
+            value: vguide_core::range::number(e.value),
             range: e.range,
         }
     }
@@ -82,6 +82,10 @@ pub(crate) fn check_positive(key: &str, v: f64) -> Result<f64, SimError> {
 
 pub(crate) fn check_non_negative(key: &str, v: f64) -> Result<f64, SimError> {
     Ok(check(key, v, Range::NonNegative)?)
+}
+
+pub(crate) fn check_within(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, SimError> {
+    Ok(check(key, v, Range::Closed(lo, hi))?)
 }
 
 pub(crate) fn check_finite(key: &str, v: f64) -> Result<f64, SimError> {
@@ -101,7 +105,7 @@ pub(crate) fn core(context: &str) -> impl FnOnce(CoreError) -> SimError + '_ {
                 .unwrap_or(context);
             SimError::OutOfRange {
                 key: format!("{table}.{name}"),
-                value: value.to_string(),
+                value: vguide_core::range::number(value),
                 range: range.to_string(),
             }
         }

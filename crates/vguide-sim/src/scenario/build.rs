@@ -5,7 +5,9 @@ use std::path::{Path as FsPath, PathBuf};
 use vguide_core::prelude::*;
 
 use crate::device::{DeviceParams, SimDevice};
-use crate::error::{SimError, check_finite, check_non_negative, check_positive, core};
+use crate::error::{
+    SimError, check_finite, check_non_negative, check_positive, check_within, core,
+};
 use crate::input::HandInput;
 
 use super::data::{point, unit};
@@ -182,7 +184,9 @@ impl ScenarioConfig {
                 unit("path.normal", p.normal)?.into_inner(),
                 p.radius,
                 p.pitch,
-                p.turns,
+                // A helix of more turns than this is no path a hand follows, and its
+                // queries would block the servo thread.
+                check_within("path.turns", p.turns, 1e-3, 1000.0)?,
             )
             .map_err(core(ctx))?
             .into(),
