@@ -5,6 +5,7 @@ use anyhow::Result;
 
 /// Options of `vguide bench-loop`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Seconds for each of the two loops.
     #[arg(long, default_value_t = 5.0)]

@@ -29,6 +29,7 @@ pub enum UnitArg {
 
 /// Options of `vguide demo import`.
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct ImportArgs {
     /// Demonstration CSV: a header naming t, x, y, z (s and m, or --units mm); extra columns are ignored.
     pub file: PathBuf,
@@ -60,6 +61,7 @@ pub struct ImportArgs {
 
 /// Options of `vguide demo inspect`.
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct InspectArgs {
     /// A guide file from `vguide demo import`.
     pub guide: PathBuf,
@@ -88,6 +90,7 @@ pub enum ShapeArg {
 
 /// Options of `vguide demo synth`.
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SynthArgs {
     /// Shape to draw.
     #[arg(long, value_enum)]

@@ -11,6 +11,7 @@ use vguide_session::backend::probe;
 
 /// Options of `vguide devices`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Also run zero-force servo on each device found and report the achieved rate.
     #[arg(long)]

@@ -12,6 +12,7 @@ use crate::progress::Progress;
 
 /// Options shared by `experiment` and `sweep`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Common {
     /// Virtual subjects.
     #[arg(long, default_value_t = 8)]
@@ -45,6 +46,7 @@ pub struct Common {
 
 /// Options of `vguide experiment`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// speed-matching (test 1), circle (test 2) or trajectory (test 3).
     #[arg(value_name = "NAME")]
@@ -55,6 +57,7 @@ pub struct Args {
 
 /// Options of `vguide sweep`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// The experiment run at every grid point.
     #[arg(long, default_value = "circle")]
@@ -67,6 +70,9 @@ pub struct SweepArgs {
     /// guidance, passive+sg).
     #[arg(long, value_name = "NAME")]
     pub condition: Option<String>,
+    /// Run a grid of more than 10000 points.
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub common: Common,
 }
@@ -144,6 +150,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
         &table,
         &axes,
         args.condition.as_deref(),
+        args.force,
         common.threads,
         &|d, t| progress.update(d, t),
     )?;

@@ -6,6 +6,7 @@ use anyhow::Result;
 
 /// Options of `vguide reproduce`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]

@@ -69,6 +69,7 @@ pub enum OnOff {
 
 /// Options of `vguide run`.
 #[derive(ClapArgs)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Device backend.
     #[arg(long, value_enum, default_value = "sim")]
@@ -105,6 +106,9 @@ pub struct Args {
     /// No live status line.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Accept a session longer than an hour (its log grows by about 1.4 GB an hour).
+    #[arg(long)]
+    pub force: bool,
 }
 
 impl Args {
@@ -126,6 +130,7 @@ impl Args {
             log: self.log.clone(),
             realtime: self.realtime == OnOff::On,
             signals: true,
+            force: self.force,
         }
     }
 }
@@ -146,6 +151,9 @@ fn status_line(r: &TickRecord) {
 /// Runs the session.
 pub fn run(args: &Args) -> Result<()> {
     let config = args.options().validate()?;
+    for w in &config.warnings {
+        eprintln!("warning: {w}");
+    }
     let live = !args.quiet && std::io::stderr().is_terminal();
     let report = vguide_session::run(config, |r| {
         if live {

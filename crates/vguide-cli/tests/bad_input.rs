@@ -200,3 +200,88 @@ fn files_that_are_not_logs_are_refused() {
         refused(&["log", "summary", file], &["not an MCAP file"]);
     }
 }
+
+#[test]
+fn runaway_jobs_say_what_they_would_cost_and_need_force() {
+    let dir = scratch_in("bad", "runaway");
+    refused(&["run", "--duration", "1e30"], &["--duration", "1e30"]);
+    refused(
+        &["run", "--duration", "7200", "-q"],
+        &["--duration", "--force", "GB"],
+    );
+    refused(&["run", "--duration", "1e-9"], &["--duration"]);
+    refused(
+        &["run", "--rate", "100", "--duration", "0.001"],
+        &["at least one tick"],
+    );
+    refused(&["run", "--duration", "-1"], &["--duration -1"]);
+    let long = dir.join("long.toml");
+    std::fs::write(&long, "[sim]\nduration = 1e5\n").unwrap();
+    let out = dir.join("long.csv");
+    refused(
+        &["simulate", "--config", s(&long), "--out", s(&out)],
+        &["GB of CSV", "--force"],
+    );
+    assert!(!out.exists(), "nothing written before the refusal");
+    refused(
+        &[
+            "sweep",
+            "--experiment",
+            "circle",
+            "--vary",
+            "k_tau=0.1:1:1000",
+            "--vary",
+            "k_sv=0:40:1000",
+            "--out",
+            s(&dir),
+            "-q",
+        ],
+        &["1000000 points", "--force"],
+    );
+}
+
+#[test]
+fn small_things_that_were_accepted_silently() {
+    let dir = scratch_in("bad", "small");
+    // A four-number position was cut to three.
+    let file = dir.join("arr.toml");
+    std::fs::write(&file, "[initial]\nposition = [0.0, 0.0, 0.0, 5.0]\n").unwrap();
+    let out = dir.join("x.csv");
+    refused(
+        &["simulate", "--config", s(&file), "--out", s(&out)],
+        &["expected 3 numbers", "got 4"],
+    );
+    // Hand forces no hand makes.
+    let force = dir.join("f.toml");
+    std::fs::write(&force, "[input]\nkind = \"step\"\nmagnitude = 1e300\n").unwrap();
+    refused(
+        &["simulate", "--config", s(&force), "--out", s(&out)],
+        &["input.magnitude", "1e300"],
+    );
+    // Keys that do nothing for the chosen kind, and [sim] dt in a real-time session: warnings.
+    let unused = dir.join("u.toml");
+    std::fs::write(
+        &unused,
+        "[sim]\ndt = 0.002\n[fixture]\nkind = \"active\"\nk_sv = 30.0\n[input]\nkind = \"none\"\nmagnitude = 2.0\n",
+    )
+    .unwrap();
+    let run = vguide(&[
+        "run",
+        "--config",
+        s(&unused),
+        "--duration",
+        "0.2",
+        "-q",
+        "--log",
+        s(&dir.join("u.mcap")),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    for needle in [
+        "fixture.k_sv has no effect with fixture.kind = \"active\"",
+        "input.magnitude has no effect with input.kind = \"none\"",
+        "[sim] dt = 0.002 s is not used by a real-time session",
+    ] {
+        assert!(err.contains(needle), "lacks {needle:?}: {err}");
+    }
+}

@@ -122,7 +122,7 @@ fn bad_config_exits_nonzero_naming_key_value_and_range_without_panicking() {
         (
             "mass",
             "[device]\nmass = -0.06\n",
-            vec!["device.mass", "-0.06", "> 0"],
+            vec!["device.mass", "-0.06", "[0.001, 100]"],
         ),
         (
             "ktau",

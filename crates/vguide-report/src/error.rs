@@ -31,6 +31,14 @@ pub enum ReportError {
         /// Why.
         source: vguide_sim::SimError,
     },
+    /// A job larger than the sane limit, refused unless forced.
+    #[error("{what}, more than {limit}: give --force to run it anyway")]
+    TooBig {
+        /// What the job would cost.
+        what: String,
+        /// The limit.
+        limit: String,
+    },
     /// The experiment failed.
     #[error(transparent)]
     Experiment(#[from] vguide_experiment::error::ExperimentError),

@@ -8,6 +8,11 @@ use vguide_sim::{COLUMNS, Record, ScenarioConfig};
 
 use crate::error::{ReportError, io};
 
+/// CSV bytes per tick (31 columns), measured.
+pub const CSV_BYTES_PER_TICK: f64 = 560.0;
+/// Largest CSV written without `force`, bytes.
+pub const MAX_UNFORCED_CSV_BYTES: f64 = 2e9;
+
 /// What a simulated run did.
 pub struct Simulation {
     /// Ticks simulated (rows written).
@@ -26,6 +31,7 @@ pub fn simulate(
     config: &Path,
     out: &Path,
     plot: Option<&Path>,
+    force: bool,
     progress: &dyn Fn(usize, usize),
 ) -> Result<Simulation, ReportError> {
     let mut scenario = ScenarioConfig::from_file(config)
@@ -34,6 +40,18 @@ pub fn simulate(
             path: config.to_path_buf(),
             source,
         })?;
+    let bytes = scenario.ticks as f64 * CSV_BYTES_PER_TICK;
+    if bytes > MAX_UNFORCED_CSV_BYTES && !force {
+        return Err(ReportError::TooBig {
+            what: format!(
+                "{}: {} ticks would write about {:.1} GB of CSV",
+                config.display(),
+                scenario.ticks,
+                bytes / 1e9
+            ),
+            limit: format!("{:.0} GB", MAX_UNFORCED_CSV_BYTES / 1e9),
+        });
+    }
     // Written beside `out` and renamed over it when complete: a failure leaves an earlier
     // file whole.
     let dir = out.parent().filter(|d| !d.as_os_str().is_empty());

@@ -9,6 +9,9 @@ use vguide_experiment::sweep::{self, Axis, SweepPoint, focus_condition};
 use crate::error::ReportError;
 use crate::study_figures::sweep_figure;
 
+/// Largest grid run without `force`.
+pub const MAX_UNFORCED_GRID: usize = 10_000;
+
 /// What a sweep wrote.
 pub struct Sweep {
     /// Every grid point.
@@ -26,10 +29,21 @@ pub fn run_sweep(
     table: &toml::Table,
     axes: &[Axis],
     condition: Option<&str>,
+    force: bool,
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Sweep, ReportError> {
     let focus = focus_condition(spec.kind, condition)?;
+    let grid: usize = axes.iter().map(|a| a.values.len()).product();
+    if grid > MAX_UNFORCED_GRID && !force {
+        return Err(ReportError::TooBig {
+            what: format!(
+                "a grid of {grid} points would run {} trials",
+                grid * spec.subjects * spec.trials * spec.kind.conditions().len()
+            ),
+            limit: format!("{MAX_UNFORCED_GRID} grid points"),
+        });
+    }
     let points = sweep::run_sweep(spec, table, axes, threads, progress)?;
     let conditions: Vec<&str> = spec
         .kind

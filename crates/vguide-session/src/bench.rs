@@ -83,7 +83,7 @@ pub fn compare_loops(rate: f64, seconds: f64) -> Result<LoopComparison, SessionE
     let bad = |flag: &'static str, value: f64, range: Range| {
         check(flag, value, range).map_err(|e| SessionError::BadOption {
             flag,
-            value: value.to_string(),
+            value: vguide_core::range::number(value),
             range: e.range,
         })
     };

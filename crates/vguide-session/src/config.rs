@@ -50,7 +50,14 @@ pub struct SessionOptions {
     pub realtime: bool,
     /// Install SIGINT/SIGTERM/SIGHUP handlers that stop the session.
     pub signals: bool,
+    /// Accept a session longer than an hour.
+    pub force: bool,
 }
+
+/// Longest session accepted without `force`, s.
+pub const MAX_UNFORCED_S: f64 = 3600.0;
+/// Log bytes per tick at 1 kHz, measured (1.9 MB for a 5 s session).
+pub const LOG_BYTES_PER_TICK: f64 = 380.0;
 
 impl Default for SessionOptions {
     fn default() -> Self {
@@ -66,6 +73,7 @@ impl Default for SessionOptions {
             log: PathBuf::from("out/session.mcap"),
             realtime: true,
             signals: true,
+            force: false,
         }
     }
 }
@@ -95,6 +103,8 @@ pub struct SessionConfig {
     pub realtime: bool,
     /// Install signal handlers.
     pub signals: bool,
+    /// Things the user should know that do not stop the session.
+    pub warnings: Vec<String>,
 }
 
 /// The default session: a 5 cm circle at 5 cm/s, passive guidance, a 0.2 N tangential hand.
@@ -152,7 +162,7 @@ fn bad_option(
 ) -> Result<f64, SessionError> {
     check(flag, value, range).map_err(|e| SessionError::BadOption {
         flag,
-        value: value.to_string(),
+        value: vguide_core::range::number(value),
         range: format!("{} {unit}", e.range),
     })
 }
@@ -176,6 +186,29 @@ impl SessionOptions {
         }
         let duration = self.duration_s.unwrap_or(scenario.sim.duration);
         bad_option("--duration", duration, Range::Closed(1e-3, 1e6), "s")?;
+        let ticks = (duration * self.rate_hz).round() as u64;
+        if ticks == 0 {
+            return Err(SessionError::BadOption {
+                flag: "--duration",
+                value: vguide_core::range::number(duration),
+                range: format!(
+                    "at least one tick ({} s at {} Hz)",
+                    1.0 / self.rate_hz,
+                    self.rate_hz
+                ),
+            });
+        }
+        let log_bytes = ticks as f64 * LOG_BYTES_PER_TICK;
+        if duration > MAX_UNFORCED_S && !self.force {
+            return Err(SessionError::BadOption {
+                flag: "--duration",
+                value: vguide_core::range::number(duration),
+                range: format!(
+                    "at most {MAX_UNFORCED_S} s unless --force is given (this one would log about {:.1} GB)",
+                    log_bytes / 1e9
+                ),
+            });
+        }
         // A simulated session needs every table; a real device only the controller's.
         let built = match self.backend {
             BackendKind::Sim => scenario.build().map(drop),
@@ -193,7 +226,7 @@ impl SessionOptions {
         )
         .map_err(|e| SessionError::OutOfRange {
             key: e.name,
-            value: blend.to_string(),
+            value: vguide_core::range::number(blend),
             range: format!("{} s", e.range),
         })?;
         let safety =
@@ -204,7 +237,16 @@ impl SessionOptions {
                     origin: origin.clone(),
                     source,
                 })?;
+        let mut warnings = scenario.notes.clone();
+        let period = 1.0 / self.rate_hz;
+        if (scenario.sim.dt - period).abs() > 1e-12 {
+            warnings.push(format!(
+                "{origin}: [sim] dt = {} s is not used by a real-time session: its period is 1/--rate = {period} s",
+                scenario.sim.dt
+            ));
+        }
         Ok(SessionConfig {
+            warnings,
             backend: self.backend,
             lib: self.lib.clone(),
             session: scenario.session.clone(),
@@ -212,7 +254,7 @@ impl SessionOptions {
             origin,
             safety,
             rate_hz: self.rate_hz,
-            ticks: (!self.until_stopped).then(|| (duration * self.rate_hz).round() as u64),
+            ticks: (!self.until_stopped).then_some(ticks),
             log: self.log.clone(),
             realtime: self.realtime,
             signals: self.signals,

@@ -57,7 +57,10 @@ fn rejects(text: &str, expected: &[&str]) {
 
 #[test]
 fn out_of_range_values_are_named_with_value_and_range() {
-    rejects("[device]\nmass = -1.0", &["device.mass", "-1", "> 0"]);
+    rejects(
+        "[device]\nmass = -1.0",
+        &["device.mass", "-1", "[0.001, 100]"],
+    );
     rejects(
         "[coupling]\nstiffness = -5.0",
         &["coupling.stiffness", "-5", "> 0"],

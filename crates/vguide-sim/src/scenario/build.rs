@@ -13,6 +13,9 @@ use crate::input::HandInput;
 use super::data::{point, unit};
 use super::*;
 
+/// Largest hand force a scenario may script, N.
+pub const MAX_HAND_FORCE_N: f64 = 100.0;
+
 /// Everything a simulation run needs, validated.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -48,7 +51,7 @@ impl ScenarioConfig {
         if ticks == 0 || ticks > 100_000_000 {
             return Err(SimError::OutOfRange {
                 key: "sim.duration".into(),
-                value: duration.to_string(),
+                value: vguide_core::range::number(duration),
                 range: format!("between dt ({dt}) and 1e8 ticks"),
             });
         }
@@ -59,16 +62,17 @@ impl ScenarioConfig {
             damping: d.damping,
             coulomb_friction: d.coulomb,
         };
-        check_positive("device.mass", d.mass)?;
-        check_non_negative("device.damping", d.damping)?;
-        check_non_negative("device.coulomb", d.coulomb)?;
+        // A hand-held device: grams to kilograms, moderate damping and friction.
+        check_within("device.mass", d.mass, 1e-3, 100.0)?;
+        check_within("device.damping", d.damping, 0.0, 1e3)?;
+        check_within("device.coulomb", d.coulomb, 0.0, MAX_HAND_FORCE_N)?;
         let device = SimDevice::new(
             params,
             point("initial.position", self.initial.position)?,
             point("initial.velocity", self.initial.velocity)?.coords,
         )?;
         let input = self.build_input(controller.tracker().config())?;
-        let mut warnings = Vec::new();
+        let mut warnings = self.notes.clone();
         let coupling = controller.coupling();
         if controller.fixture().uses_proxy() {
             if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
@@ -271,7 +275,12 @@ impl ScenarioConfig {
 
     fn build_input(&self, tracking: TrackingConfig) -> Result<HandInput, SimError> {
         let i = &self.input;
-        let magnitude = check_finite("input.magnitude", i.magnitude)?;
+        let magnitude = check_within(
+            "input.magnitude",
+            i.magnitude,
+            -MAX_HAND_FORCE_N,
+            MAX_HAND_FORCE_N,
+        )?;
         let start = check_finite("input.start", i.start)?;
         Ok(match i.kind {
             InputKind::None => HandInput::None,
@@ -308,6 +317,19 @@ impl ScenarioConfig {
                         path,
                         line: 0,
                         message: "no rows of t,fx,fy,fz".into(),
+                    });
+                }
+                if let Some((line, v)) = rows
+                    .iter()
+                    .find(|r| r.1[1..4].iter().any(|f| f.abs() > MAX_HAND_FORCE_N))
+                {
+                    return Err(SimError::DataFile {
+                        path,
+                        line: *line,
+                        message: format!(
+                            "force ({}, {}, {}) N: each component must be within ±{MAX_HAND_FORCE_N} N (a hand's force)",
+                            v[1], v[2], v[3]
+                        ),
                     });
                 }
                 for w in rows.windows(2) {

@@ -8,6 +8,7 @@ use vguide_device::safety::SafetyTable;
 
 use crate::error::SimError;
 
+mod applies;
 mod build;
 mod data;
 mod tables;
@@ -45,6 +46,9 @@ pub struct ScenarioConfig {
     /// Directory that relative file names are resolved against.
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// Warnings from parsing: keys set that the chosen kinds do not use.
+    #[serde(skip)]
+    pub notes: Vec<String>,
 }
 
 impl ScenarioConfig {
@@ -55,6 +59,12 @@ impl ScenarioConfig {
             message: e.to_string(),
         })?;
         cfg.base_dir = base_dir.to_path_buf();
+        if let Ok(doc) = text.parse::<toml::Table>() {
+            cfg.notes = applies::unused_keys(&doc, &cfg)
+                .into_iter()
+                .map(|w| format!("{}: {w}", origin.display()))
+                .collect();
+        }
         Ok(cfg)
     }
 

@@ -6,6 +6,14 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 use vguide_core::prelude::*;
 
+/// Exactly three numbers `[x, y, z]`; a longer or shorter array is an error, not cut.
+fn vec3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!("expected 3 numbers [x, y, z], got {}", v.len()))
+    })
+}
+
 /// `[sim]`: timing of the sampled-data simulation.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -101,14 +109,18 @@ pub struct PathConfig {
     /// Shape. Default `line`.
     pub kind: PathKind,
     /// Line start, m. Default [0, 0, 0].
+    #[serde(deserialize_with = "vec3")]
     pub start: [f64; 3],
     /// Line end, m. Default [0.2, 0, 0].
+    #[serde(deserialize_with = "vec3")]
     pub end: [f64; 3],
     /// Circle or helix centre, m. Default [0, 0, 0].
+    #[serde(deserialize_with = "vec3")]
     pub center: [f64; 3],
     /// Circle or helix radius, m. Default 0.05.
     pub radius: f64,
     /// Circle normal or helix axis. Default [0, 0, 1].
+    #[serde(deserialize_with = "vec3")]
     pub normal: [f64; 3],
     /// Helix rise per turn, m. Default 0.01.
     pub pitch: f64,
@@ -321,6 +333,7 @@ pub struct InputConfig {
     /// N. Default 0.4.
     pub magnitude: f64,
     /// Direction (normalised). Default [1, 0, 0].
+    #[serde(deserialize_with = "vec3")]
     pub direction: [f64; 3],
     /// Start time, s. Default 0.
     pub start: f64,
@@ -353,8 +366,10 @@ impl Default for InputConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct InitialConfig {
     /// Master position, m. Default [0, 0, 0].
+    #[serde(deserialize_with = "vec3")]
     pub position: [f64; 3],
     /// Master velocity, m/s. Default [0, 0, 0].
+    #[serde(deserialize_with = "vec3")]
     pub velocity: [f64; 3],
 }
 
