@@ -68,12 +68,25 @@ pub(crate) fn all_finite(v: &Vector) -> bool {
     v.iter().all(|c| c.is_finite())
 }
 
-/// Clamped variant of a limit check, for front ends that prefer to clip: `value` clamped
-/// into `[lo, hi]`, with NaN mapped to `lo`.
-pub fn clamp_or_low(value: f64, lo: f64, hi: f64) -> f64 {
-    if value.is_nan() {
-        lo
-    } else {
-        value.clamp(lo, hi)
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn saturation_keeps_the_limit_and_flags_only_what_it_clipped() {
+        let limit = ForceLimit::new(3.3).unwrap();
+        assert_eq!(limit.max_force(), 3.3);
+        // Exactly at the limit: passed through, not flagged.
+        let at = Vector::new(3.3, 0.0, 0.0);
+        assert_eq!(limit.saturate(&at), (at, false));
+        // Above: scaled to the limit along its direction, flagged.
+        let (f, clipped) = limit.saturate(&Vector::new(0.0, 6.6, 0.0));
+        assert!(clipped && (f - Vector::new(0.0, 3.3, 0.0)).norm() < 1e-12);
+        // Not finite: zero, flagged.
+        assert_eq!(
+            limit.saturate(&Vector::new(f64::NAN, 0.0, 0.0)),
+            (Vector::zeros(), true)
+        );
+        assert!(ForceLimit::new(0.0).is_err() && ForceLimit::new(f64::INFINITY).is_err());
     }
 }

@@ -196,11 +196,16 @@ impl Guide {
             path: path.to_path_buf(),
             source,
         })?;
-        let guide: Guide = serde_json::from_str(&text).map_err(|e| DemoError::Guide {
-            path: path.to_path_buf(),
+        Self::from_json(&text, path)
+    }
+
+    /// Parses and validates a guide from its JSON text; `origin` names it in errors.
+    pub fn from_json(text: &str, origin: &FsPath) -> Result<Self, DemoError> {
+        let guide: Guide = serde_json::from_str(text).map_err(|e| DemoError::Guide {
+            path: origin.to_path_buf(),
             message: format!("line {}, column {}: {e}", e.line(), e.column()),
         })?;
-        guide.validate(path)?;
+        guide.validate(origin)?;
         Ok(guide)
     }
 
@@ -266,8 +271,12 @@ impl Guide {
             source,
         };
         let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
-        let mut tmp =
-            tempfile::NamedTempFile::new_in(dir.unwrap_or(FsPath::new("."))).map_err(io)?;
+        let mut tmp = tempfile::Builder::new()
+            .permissions(
+                <std::fs::Permissions as std::os::unix::fs::PermissionsExt>::from_mode(0o644),
+            )
+            .tempfile_in(dir.unwrap_or(FsPath::new(".")))
+            .map_err(io)?;
         std::io::Write::write_all(&mut tmp, text.as_bytes()).map_err(io)?;
         tmp.persist(path).map_err(|e| io(e.error))?;
         Ok(())

@@ -195,3 +195,56 @@ impl SafetyTable {
         Ok(config)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_table_key_reaches_the_config_and_missing_keys_keep_their_defaults() {
+        let table = SafetyTable {
+            max_force: Some(2.0),
+            max_force_rate: Some(500.0),
+            engage_threshold: Some(0.1),
+            engage_ticks: Some(5),
+            engage_ramp: Some(0.25),
+            watchdog_ms: Some(20.0),
+            max_velocity: Some(0.5),
+            max_stretch: Some(0.02),
+            timing_factor: Some(3.0),
+            continuous_window: Some(1.0),
+            workspace_margin: Some(0.005),
+            timing_window: Some(0.5),
+        };
+        let c = table.to_config(1000.0).unwrap();
+        let got = (
+            c.max_force_n,
+            c.max_force_rate_n_per_s,
+            c.engage_threshold_n,
+            c.engage_ticks,
+            c.engage_ramp_s,
+            c.watchdog_ms,
+            c.max_velocity_m_per_s,
+            c.max_stretch_m,
+            c.timing_factor,
+            c.continuous_window_s,
+            c.workspace_margin_m,
+            c.timing_window_s,
+        );
+        assert_eq!(
+            got,
+            (
+                2.0, 500.0, 0.1, 5, 0.25, 20.0, 0.5, 0.02, 3.0, 1.0, 0.005, 0.5
+            )
+        );
+        assert_eq!(
+            SafetyTable::default().to_config(1000.0).unwrap(),
+            SafetyConfig::default()
+        );
+        let bad = SafetyTable {
+            max_force: Some(-1.0),
+            ..SafetyTable::default()
+        };
+        assert_eq!(bad.to_config(1000.0).unwrap_err().key, "max_force");
+    }
+}

@@ -8,6 +8,7 @@
 //! same columns as `vguide simulate` (`vguide_device::record::COLUMNS`). Every channel has a
 //! JSON Schema with properties ([schema]), and a metadata record names the session.
 
+pub mod check;
 pub mod reader;
 pub mod schema;
 pub mod writer;

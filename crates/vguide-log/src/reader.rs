@@ -78,6 +78,10 @@ fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
 /// The `vguide` metadata record, where the file has one.
 pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, LogError> {
     let bytes = read_file(path)?;
+    if crate::check::untrusted(&bytes).is_some() {
+        // Damaged: the summary says so; there is no metadata to trust.
+        return Ok(BTreeMap::new());
+    }
     let mut options = enumset::EnumSet::new();
     options.insert(mcap::read::Options::IgnoreEndMagic);
     let reader = mcap::read::LinearReader::new_with_options(&bytes, options).map_err(|e| {
@@ -115,6 +119,9 @@ fn for_each_message(
     mut each: impl FnMut(&str, &Value),
 ) -> Result<Integrity, LogError> {
     let bytes = read_file(path)?;
+    if let Some(why) = crate::check::untrusted(&bytes) {
+        return Ok(Integrity::Damaged(why));
+    }
     let mut options = enumset::EnumSet::new();
     options.insert(mcap::read::Options::IgnoreEndMagic);
     options.insert(mcap::read::Options::ValidateChunkCrcs);
@@ -374,7 +381,10 @@ pub fn export_csv(path: &Path, out: &Path) -> Result<(u64, Integrity), LogError>
         source,
     };
     let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
-    let tmp = tempfile::NamedTempFile::new_in(dir.unwrap_or(Path::new("."))).map_err(io)?;
+    let tmp = tempfile::Builder::new()
+        .permissions(<std::fs::Permissions as std::os::unix::fs::PermissionsExt>::from_mode(0o644))
+        .tempfile_in(dir.unwrap_or(Path::new(".")))
+        .map_err(io)?;
     let mut w = std::io::BufWriter::new(tmp);
     let header: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     writeln!(w, "{}", header.join(",")).map_err(io)?;

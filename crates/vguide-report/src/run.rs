@@ -55,7 +55,10 @@ pub fn simulate(
     // Written beside `out` and renamed over it when complete: a failure leaves an earlier
     // file whole.
     let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
-    let tmp = tempfile::NamedTempFile::new_in(dir.unwrap_or(Path::new("."))).map_err(io(out))?;
+    let tmp = tempfile::Builder::new()
+        .permissions(<std::fs::Permissions as std::os::unix::fs::PermissionsExt>::from_mode(0o644))
+        .tempfile_in(dir.unwrap_or(Path::new(".")))
+        .map_err(io(out))?;
     let mut w = std::io::BufWriter::new(tmp);
     let header: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     let mut result = writeln!(w, "{}", header.join(","));
