@@ -258,6 +258,11 @@ fn small_things_that_were_accepted_silently() {
         &["simulate", "--config", s(&force), "--out", s(&out)],
         &["input.magnitude", "1e300"],
     );
+    let csv = dir.join("hand.csv");
+    std::fs::write(&csv, "t,fx,fy,fz\n0,0.2,0,0\n1,1e300,0,0\n").unwrap();
+    let table = dir.join("t.toml");
+    std::fs::write(&table, format!("[input]\nkind = \"csv\"\nfile = {:?}\n", s(&csv))).unwrap();
+    refused(&["simulate", "--config", s(&table), "--out", s(&out)], &["hand.csv:3", "100 N"]);
     // Keys that do nothing for the chosen kind, and [sim] dt in a real-time session: warnings.
     let unused = dir.join("u.toml");
     std::fs::write(
