@@ -261,8 +261,15 @@ fn small_things_that_were_accepted_silently() {
     let csv = dir.join("hand.csv");
     std::fs::write(&csv, "t,fx,fy,fz\n0,0.2,0,0\n1,1e300,0,0\n").unwrap();
     let table = dir.join("t.toml");
-    std::fs::write(&table, format!("[input]\nkind = \"csv\"\nfile = {:?}\n", s(&csv))).unwrap();
-    refused(&["simulate", "--config", s(&table), "--out", s(&out)], &["hand.csv:3", "100 N"]);
+    std::fs::write(
+        &table,
+        format!("[input]\nkind = \"csv\"\nfile = {:?}\n", s(&csv)),
+    )
+    .unwrap();
+    refused(
+        &["simulate", "--config", s(&table), "--out", s(&out)],
+        &["hand.csv:3", "100 N"],
+    );
     // Keys that do nothing for the chosen kind, and [sim] dt in a real-time session: warnings.
     let unused = dir.join("u.toml");
     std::fs::write(
@@ -289,4 +296,35 @@ fn small_things_that_were_accepted_silently() {
     ] {
         assert!(err.contains(needle), "lacks {needle:?}: {err}");
     }
+}
+
+#[test]
+fn a_refused_experiment_leaves_no_folder_behind() {
+    let dir = scratch_in("bad", "experiment");
+    let out = dir.join("study");
+    refused(
+        &[
+            "experiment",
+            "speed-matching",
+            "--subjects",
+            "0",
+            "--out",
+            s(&out),
+            "-q",
+        ],
+        &["--subjects"],
+    );
+    refused(
+        &[
+            "experiment",
+            "circle",
+            "--set",
+            "k_tau=7",
+            "--out",
+            s(&out),
+            "-q",
+        ],
+        &["k_tau"],
+    );
+    assert!(!out.exists(), "no folder made for a refused study");
 }

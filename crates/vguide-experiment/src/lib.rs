@@ -75,14 +75,46 @@ pub struct SpecOptions {
     pub out: PathBuf,
 }
 
+/// Subjects in [1, 10000] and trials in [1, 1000].
+fn check_counts(subjects: usize, trials: usize) -> Result<(), ExperimentError> {
+    for (name, value, max) in [("--subjects", subjects, 10_000), ("--trials", trials, 1000)] {
+        if !(1..=max).contains(&value) {
+            return Err(ExperimentError::Option {
+                name,
+                value: value.to_string(),
+                range: format!("in [1, {max}]"),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl ExperimentSpec {
-    /// Validates the table and the options, then creates the output directory.
+    /// Validates the table and the options, then (and only then) creates the output
+    /// directory.
     pub fn new(options: &SpecOptions, table: toml::Table) -> Result<Self, ExperimentError> {
+        check_counts(options.subjects, options.trials)?;
         let origin = options
             .config_file
             .clone()
             .unwrap_or_else(|| PathBuf::from("<defaults and --set>"));
         let config = ExperimentConfig::from_table(table, &origin)?;
+        // Every condition's fixture and the coupling must validate before any output.
+        for condition in options.kind.conditions() {
+            let mut tables = vguide_sim::ScenarioConfig {
+                fixture: config.fixture.clone(),
+                coupling: config.coupling.clone(),
+                ..vguide_sim::ScenarioConfig::default()
+            };
+            tables.fixture.kind = condition.fixture;
+            tables.fixture.speed_guidance = condition.speed_guidance;
+            tables
+                .fixture_and_coupling()
+                .map_err(|source| ExperimentError::Sim {
+                    context: format!("{}: condition {}", origin.display(), condition.name()),
+                    source,
+                })?;
+        }
         if let Some(g) = &options.guide {
             let bad = |range: &str| ExperimentError::Option {
                 name: "--guide",
@@ -183,20 +215,7 @@ pub fn run_experiment(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<ExperimentOutcome, ExperimentError> {
-    if !(1..=10_000).contains(&spec.subjects) {
-        return Err(ExperimentError::Option {
-            name: "--subjects",
-            value: spec.subjects.to_string(),
-            range: "in [1, 10000]".into(),
-        });
-    }
-    if !(1..=1000).contains(&spec.trials) {
-        return Err(ExperimentError::Option {
-            name: "--trials",
-            value: spec.trials.to_string(),
-            range: "in [1, 1000]".into(),
-        });
-    }
+    check_counts(spec.subjects, spec.trials)?;
     let guide = match (spec.kind, &spec.guide) {
         (ExperimentKind::Trajectory, Some(g)) => Some(g.clone()),
         (ExperimentKind::Trajectory, None) => Some(protocol::synthesise_demonstration(
