@@ -29,11 +29,14 @@ fn engaged(config: SafetyConfig, workspace: Option<Workspace>) -> (Supervisor, D
         s = s.with_device_limits(f64::INFINITY, w);
     }
     let mut now = Duration::ZERO;
-    while s.engage_state() != Engage::Engaged {
+    for _ in 0..10_000 {
+        if s.engage_state() == Engage::Engaged {
+            return (s, now);
+        }
         now += T;
         s.step(&input(now, Vector::zeros()));
     }
-    (s, now)
+    panic!("never engaged");
 }
 
 fn cube(half: f64) -> Workspace {
@@ -194,6 +197,7 @@ fn engaged_1024() -> (Supervisor, Duration) {
     let mut now = Duration::ZERO;
     let mut ticks = 0usize;
     while s.engage_state() != Engage::Engaged {
+        assert!(ticks < 10_000, "never engaged: {:?}", s.fault());
         now += P_512;
         let mut i = input(now, Vector::zeros());
         i.period = P_512;
@@ -342,4 +346,36 @@ fn derating_starts_only_once_the_mean_force_exceeds_the_continuous_rating() {
     );
     assert!(two[..first].iter().all(|f| *f == 2.0));
     assert_eq!(two[first], 1.0, "derated to exactly the rating");
+}
+
+#[test]
+fn the_impulse_limit_scales_with_the_measured_period() {
+    // 500 N/s: 0.5 N in a 1 ms tick, 1 N in a 2 ms one; the first tick (no period yet)
+    // uses the nominal period.
+    let config = SafetyConfig {
+        max_force_rate_n_per_s: 500.0,
+        ..SafetyConfig::default()
+    };
+    let (mut s, mut now) = engaged(config, None);
+    now += Duration::from_millis(2);
+    let mut i = input(now, Vector::new(3.0, 0.0, 0.0));
+    i.period = Duration::from_millis(2);
+    assert_eq!(s.step(&i).force, Vector::new(1.0, 0.0, 0.0));
+    let mut fresh = Supervisor::new(
+        SafetyConfig {
+            engage_ticks: 1,
+            engage_ramp_s: 0.0,
+            ..config
+        },
+        1000.0,
+        3.3,
+    )
+    .unwrap();
+    let mut first = input(Duration::from_millis(1), Vector::zeros());
+    first.period = Duration::ZERO;
+    fresh.step(&first);
+    first.now += T;
+    first.requested = Vector::new(3.0, 0.0, 0.0);
+    first.period = T;
+    assert_eq!(fresh.step(&first).force, Vector::new(0.5, 0.0, 0.0));
 }
