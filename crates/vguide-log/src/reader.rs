@@ -75,31 +75,12 @@ fn read_file(path: &Path) -> Result<Vec<u8>, LogError> {
     Ok(bytes)
 }
 
-/// The `vguide` metadata record, where the file has one.
-pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, LogError> {
-    let bytes = read_file(path)?;
-    if crate::check::untrusted(&bytes).is_some() {
-        // Damaged: the summary says so; there is no metadata to trust.
-        return Ok(BTreeMap::new());
-    }
-    let mut options = enumset::EnumSet::new();
-    options.insert(mcap::read::Options::IgnoreEndMagic);
-    let reader = mcap::read::LinearReader::new_with_options(&bytes, options).map_err(|e| {
-        LogError::Mcap {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        }
-    })?;
-    for record in reader {
-        match record {
-            Ok(mcap::records::Record::Metadata(m)) if m.name == crate::METADATA_NAME => {
-                return Ok(m.metadata);
-            }
-            Ok(_) => {}
-            Err(_) => break,
-        }
-    }
-    Ok(BTreeMap::new())
+/// A log read into memory and checked once (`check::untrusted`).
+struct Log {
+    path: std::path::PathBuf,
+    bytes: Vec<u8>,
+    /// Why the mcap reader may not see the file, if it may not.
+    untrusted: Option<String>,
 }
 
 /// How much of a log could be read.
@@ -113,40 +94,83 @@ pub enum Integrity {
     Damaged(String),
 }
 
-/// Calls `each(topic, json)` for every message that could be read, chunk CRCs checked.
-fn for_each_message(
-    path: &Path,
-    mut each: impl FnMut(&str, &Value),
-) -> Result<Integrity, LogError> {
-    let bytes = read_file(path)?;
-    if let Some(why) = crate::check::untrusted(&bytes) {
-        return Ok(Integrity::Damaged(why));
-    }
-    let mut options = enumset::EnumSet::new();
-    options.insert(mcap::read::Options::IgnoreEndMagic);
-    options.insert(mcap::read::Options::ValidateChunkCrcs);
-    let stream =
-        mcap::MessageStream::new_with_options(&bytes, options).map_err(|e| LogError::Mcap {
+impl Log {
+    fn open(path: &Path) -> Result<Self, LogError> {
+        let bytes = read_file(path)?;
+        let untrusted = crate::check::untrusted(&bytes);
+        Ok(Self {
             path: path.to_path_buf(),
+            bytes,
+            untrusted,
+        })
+    }
+
+    fn mcap_error(&self, e: mcap::McapError) -> LogError {
+        LogError::Mcap {
+            path: self.path.clone(),
             message: e.to_string(),
-        })?;
-    let whole = bytes.len() > 8 && bytes.ends_with(mcap::MAGIC);
-    for message in stream {
-        match message {
-            Ok(m) => {
-                if let Ok(v) = serde_json::from_slice::<Value>(&m.data) {
-                    each(&m.channel.topic, &v);
-                }
-            }
-            Err(e) if whole => return Ok(Integrity::Damaged(e.to_string())),
-            Err(_) => return Ok(Integrity::CutShort),
         }
     }
-    Ok(if whole {
-        Integrity::Complete
-    } else {
-        Integrity::CutShort
-    })
+
+    /// The `vguide` metadata record, where the file has one it can be trusted with.
+    fn metadata(&self) -> Result<BTreeMap<String, String>, LogError> {
+        if self.untrusted.is_some() {
+            return Ok(BTreeMap::new());
+        }
+        let mut options = enumset::EnumSet::new();
+        options.insert(mcap::read::Options::IgnoreEndMagic);
+        let reader = mcap::read::LinearReader::new_with_options(&self.bytes, options)
+            .map_err(|e| self.mcap_error(e))?;
+        for record in reader {
+            match record {
+                Ok(mcap::records::Record::Metadata(m)) if m.name == crate::METADATA_NAME => {
+                    return Ok(m.metadata);
+                }
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
+        Ok(BTreeMap::new())
+    }
+
+    /// Calls `each(topic, json)` for every message that could be read, chunk CRCs checked.
+    fn messages(&self, mut each: impl FnMut(&str, &Value)) -> Result<Integrity, LogError> {
+        if let Some(why) = &self.untrusted {
+            return Ok(Integrity::Damaged(why.clone()));
+        }
+        let mut options = enumset::EnumSet::new();
+        options.insert(mcap::read::Options::IgnoreEndMagic);
+        options.insert(mcap::read::Options::ValidateChunkCrcs);
+        let stream = mcap::MessageStream::new_with_options(&self.bytes, options)
+            .map_err(|e| self.mcap_error(e))?;
+        let whole = self.bytes.len() > 8 && self.bytes.ends_with(mcap::MAGIC);
+        for message in stream {
+            match message {
+                Ok(m) => {
+                    if let Ok(v) = serde_json::from_slice::<Value>(&m.data) {
+                        each(&m.channel.topic, &v);
+                    }
+                }
+                Err(e) if whole => return Ok(Integrity::Damaged(e.to_string())),
+                Err(_) => return Ok(Integrity::CutShort),
+            }
+        }
+        Ok(if whole {
+            Integrity::Complete
+        } else {
+            Integrity::CutShort
+        })
+    }
+}
+
+/// The `vguide` metadata record, where the file has one.
+pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, LogError> {
+    Log::open(path)?.metadata()
+}
+
+/// Calls `each(topic, json)` for every message that could be read.
+fn for_each_message(path: &Path, each: impl FnMut(&str, &Value)) -> Result<Integrity, LogError> {
+    Log::open(path)?.messages(each)
 }
 
 /// A state message back as a record (missing or null values are NaN).
@@ -299,7 +323,8 @@ impl Totals {
 
 /// Summarises a log.
 pub fn summarise(path: &Path) -> Result<LogSummary, LogError> {
-    let metadata = read_metadata(path)?;
+    let log = Log::open(path)?;
+    let metadata = log.metadata()?;
     let number = |k: &str| metadata.get(k).and_then(|v| v.parse::<f64>().ok());
     let mut totals = Totals {
         path: (
@@ -308,7 +333,7 @@ pub fn summarise(path: &Path) -> Result<LogSummary, LogError> {
         ),
         ..Totals::default()
     };
-    let integrity = for_each_message(path, |topic, v| {
+    let integrity = log.messages(|topic, v| {
         if topic == STATE_TOPIC {
             totals.state(&record_from_json(v));
         } else if topic == EVENTS_TOPIC {
@@ -375,7 +400,7 @@ pub fn records(path: &Path) -> Result<Vec<TickRecord>, LogError> {
 /// or a failure never destroys an earlier file.
 pub fn export_csv(path: &Path, out: &Path) -> Result<(u64, Integrity), LogError> {
     use std::io::Write;
-    read_file(path)?;
+    let log = Log::open(path)?;
     let io = |source| LogError::Io {
         path: out.to_path_buf(),
         source,
@@ -390,7 +415,7 @@ pub fn export_csv(path: &Path, out: &Path) -> Result<(u64, Integrity), LogError>
     writeln!(w, "{}", header.join(",")).map_err(io)?;
     let mut rows = 0u64;
     let mut error = None;
-    let integrity = for_each_message(path, |topic, v| {
+    let integrity = log.messages(|topic, v| {
         if topic != STATE_TOPIC || error.is_some() {
             return;
         }
