@@ -1,0 +1,168 @@
+//! The servo loop's own bookkeeping, on a fake clock: commands applied at a tick boundary
+//! (and logged), the velocity estimate where a device gives none, the snapshot, and log
+//! events counted when the logger falls behind.
+
+use std::time::Duration;
+
+use vguide_core::prelude::*;
+use vguide_device::clock::{Clock, FakeClock};
+use vguide_device::command::LoopCommand;
+use vguide_device::device::{
+    Capabilities, DeviceError, DeviceSample, ErrorKind, HapticDevice, Workspace,
+};
+use vguide_device::servo::{LogEvent, LoopConfig, ServoLoop};
+use vguide_device::supervisor::{SafetyConfig, Supervisor};
+
+/// A device moving along x at a constant 0.05 m/s that reports no velocity, and reports a
+/// recoverable error on every `error_every`-th read.
+struct Moving {
+    clock: FakeClock,
+    reads: u64,
+    error_every: Option<u64>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("moving: recoverable")]
+struct Recoverable;
+impl DeviceError for Recoverable {
+    fn kind(&self) -> ErrorKind {
+        ErrorKind::Recoverable
+    }
+}
+
+impl HapticDevice for Moving {
+    type Error = Recoverable;
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            model: "moving".into(),
+            nominal_max_force_n: 3.3,
+            continuous_max_force_n: 3.3,
+            workspace: Workspace {
+                min: Point::new(-1.0, -1.0, -1.0),
+                max: Point::new(1.0, 1.0, 1.0),
+            },
+            nominal_rate_hz: 1000.0,
+        }
+    }
+    fn enable(&mut self) -> Result<(), Recoverable> {
+        Ok(())
+    }
+    fn disable(&mut self) -> Result<(), Recoverable> {
+        Ok(())
+    }
+    fn read(&mut self) -> Result<DeviceSample, Recoverable> {
+        self.reads += 1;
+        if self.error_every.is_some_and(|n| self.reads % n == 0) {
+            return Err(Recoverable);
+        }
+        let now = self.clock.now();
+        Ok(DeviceSample {
+            position: Point::new(0.05 * now.as_secs_f64(), 0.0, 0.0),
+            velocity: None,
+            buttons: 0,
+            timestamp: now,
+        })
+    }
+    fn command_force(&mut self, _force_n: Vector) -> Result<(), Recoverable> {
+        Ok(())
+    }
+}
+
+fn servo(error_every: Option<u64>) -> (ServoLoop<Moving, FakeClock>, FakeClock) {
+    let clock = FakeClock::new();
+    let device = Moving {
+        clock: clock.clone(),
+        reads: 0,
+        error_every,
+    };
+    let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
+    let controller = vguide_testkit::ControllerBuilder::line_x(1.0).build();
+    let s = ServoLoop::new(
+        device,
+        controller,
+        supervisor,
+        clock.clone(),
+        LoopConfig::default(),
+    );
+    (s, clock)
+}
+
+#[test]
+fn the_velocity_is_estimated_where_the_device_gives_none() {
+    let (mut s, clock) = servo(None);
+    let mut last = None;
+    for _ in 0..200 {
+        clock.advance(Duration::from_millis(1));
+        last = Some(s.tick());
+    }
+    let r = last.unwrap();
+    assert!(
+        (r.vm.x - 0.05).abs() < 1e-9,
+        "estimated {} m/s, moving at 0.05",
+        r.vm.x
+    );
+    assert_eq!((r.vm.y, r.vm.z), (0.0, 0.0));
+    // The snapshot holds that same tick.
+    let (snap, ticks) = s.snapshot().read().unwrap();
+    assert_eq!(ticks, 200);
+    assert_eq!(snap.vm, r.vm);
+    assert_eq!(snap.t, r.t);
+}
+
+#[test]
+fn commands_apply_at_a_tick_boundary_and_are_logged() {
+    let (s, clock) = servo(None);
+    let (mut tx, rx) = rtrb::RingBuffer::new(16);
+    let (log_tx, mut log_rx) = rtrb::RingBuffer::new(1 << 12);
+    let mut s = s.with_commands(rx).with_log(log_tx);
+    clock.advance(Duration::from_millis(1));
+    s.tick();
+    let active = Fixture::Active(SpeedLoopParams {
+        speed_guidance: true,
+        k_pf: 1.0,
+        f_push: 0.0,
+    });
+    tx.push(LoopCommand::SetFixture(active)).unwrap();
+    tx.push(LoopCommand::TrialStart(7)).unwrap();
+    assert_ne!(*s.controller.fixture(), active, "not before the next tick");
+    clock.advance(Duration::from_millis(1));
+    s.tick();
+    assert_eq!(*s.controller.fixture(), active);
+    let logged: Vec<LoopCommand> = std::iter::from_fn(|| log_rx.pop().ok())
+        .filter_map(|e| match e {
+            LogEvent::Command { command, .. } => Some(command),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        logged,
+        vec![LoopCommand::SetFixture(active), LoopCommand::TrialStart(7)]
+    );
+    // Stop ends the loop at once.
+    tx.push(LoopCommand::Stop).unwrap();
+    let report = s.run();
+    assert_eq!(report.stop_reason, "stopped");
+}
+
+#[test]
+fn recoverable_errors_are_logged_and_dropped_events_counted() {
+    let (s, clock) = servo(Some(5));
+    // A log ring that holds only 16 events and is never drained.
+    let (log_tx, mut log_rx) = rtrb::RingBuffer::new(16);
+    let mut s = s.with_log(log_tx);
+    for _ in 0..100 {
+        clock.advance(Duration::from_millis(1));
+        s.tick();
+    }
+    let report = s.finish("test", 0.1, 0, 0);
+    assert_eq!(report.recoverable_errors, 20);
+    // 100 ticks and 20 warnings went to a ring of 16: the rest were dropped and counted.
+    assert_eq!(report.dropped_log_events, 120 - 16);
+    let first: Vec<LogEvent> = std::iter::from_fn(|| log_rx.pop().ok()).collect();
+    assert_eq!(first.len(), 16);
+    assert!(
+        first
+            .iter()
+            .any(|e| matches!(e, LogEvent::RecoverableError { .. }))
+    );
+}
