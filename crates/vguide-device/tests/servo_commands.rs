@@ -14,11 +14,13 @@ use vguide_device::servo::{LogEvent, LoopConfig, ServoLoop};
 use vguide_device::supervisor::{SafetyConfig, Supervisor};
 
 /// A device moving along x at a constant 0.05 m/s that reports no velocity, and reports a
-/// recoverable error on every `error_every`-th read.
+/// recoverable error on every `error_every`-th read. Reads listed in `stalls` take that
+/// long (the fake clock jumps), as a stalled driver would.
 struct Moving {
     clock: FakeClock,
     reads: u64,
     error_every: Option<u64>,
+    stalls: Vec<(u64, Duration)>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +54,9 @@ impl HapticDevice for Moving {
     }
     fn read(&mut self) -> Result<DeviceSample, Recoverable> {
         self.reads += 1;
+        if let Some((_, d)) = self.stalls.iter().find(|(k, _)| *k == self.reads) {
+            self.clock.advance(*d);
+        }
         if self.error_every.is_some_and(|n| self.reads % n == 0) {
             return Err(Recoverable);
         }
@@ -74,6 +79,7 @@ fn servo(error_every: Option<u64>) -> (ServoLoop<Moving, FakeClock>, FakeClock) 
         clock: clock.clone(),
         reads: 0,
         error_every,
+        stalls: Vec::new(),
     };
     let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
     let controller = vguide_testkit::ControllerBuilder::line_x(1.0).build();
@@ -165,4 +171,47 @@ fn recoverable_errors_are_logged_and_dropped_events_counted() {
             .iter()
             .any(|e| matches!(e, LogEvent::RecoverableError { .. }))
     );
+}
+
+#[test]
+fn stalls_are_counted_as_overruns_late_wakeups_and_skipped_deadlines() {
+    let (mut s, _clock) = servo(None);
+    // A 5 ms stall at read 20 (caught up: three late wake-ups), a 150 ms one at read 50
+    // (more than the 100 ms catch-up: the 149 deadlines behind are skipped).
+    s.device.stalls = vec![
+        (20, Duration::from_millis(5)),
+        (50, Duration::from_millis(150)),
+    ];
+    let config = LoopConfig {
+        ticks: Some(100),
+        stop_on_fault: false,
+        ..LoopConfig::default()
+    };
+    let mut s = ServoLoop::new(
+        s.device,
+        vguide_testkit::ControllerBuilder::line_x(1.0).build(),
+        Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap(),
+        _clock,
+        config,
+    );
+    let report = s.run();
+    assert_eq!(report.ticks, 100);
+    assert_eq!(report.overruns, 2, "two ticks took longer than a period");
+    assert_eq!(
+        report.late_wakeups, 3,
+        "the three catch-up ticks after the 5 ms stall"
+    );
+    assert_eq!(report.skipped_deadlines, 149);
+    assert!(
+        report.compute.max_us >= 150_000.0 - 1.0,
+        "{:?}",
+        report.compute
+    );
+    // 99 periods from the first tick to the last: 99 ms of grid plus the 149 skipped.
+    assert!(
+        (report.elapsed_s - 0.248).abs() < 1e-9,
+        "{}",
+        report.elapsed_s
+    );
+    assert!((report.achieved_rate_hz - 99.0 / 0.248).abs() < 1e-6);
 }
