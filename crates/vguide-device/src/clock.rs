@@ -92,3 +92,42 @@ impl Clock for FakeClock {
             .fetch_max(deadline.as_nanos() as u64, Ordering::SeqCst);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_monotonic_clock_never_wakes_early_with_or_without_a_spin() {
+        // Not a deadline test: waking late is allowed (and reported elsewhere); waking
+        // before the deadline is a bug, whatever the machine's load.
+        for spin in [Duration::ZERO, Duration::from_micros(500)] {
+            let clock = MonotonicClock { spin };
+            let a = clock.now();
+            assert!(a > Duration::ZERO, "CLOCK_MONOTONIC has run since boot");
+            for k in 1..=20u64 {
+                let deadline = clock.now() + Duration::from_micros(300 * k);
+                clock.sleep_until(deadline);
+                assert!(clock.now() >= deadline, "woke before the deadline");
+            }
+            assert!(clock.now() > a);
+        }
+    }
+
+    #[test]
+    fn the_fake_clock_moves_only_when_told() {
+        let c = FakeClock::new();
+        assert_eq!(c.now(), Duration::ZERO);
+        c.advance(Duration::from_millis(3));
+        c.set(Duration::from_millis(10));
+        assert_eq!(c.now(), Duration::from_millis(10));
+        c.sleep_until(Duration::from_millis(4));
+        assert_eq!(
+            c.now(),
+            Duration::from_millis(10),
+            "a past deadline does not move it"
+        );
+        c.sleep_until(Duration::from_millis(12));
+        assert_eq!(c.now(), Duration::from_millis(12));
+    }
+}
