@@ -98,6 +98,39 @@ mod tests {
     }
 
     #[test]
+    fn every_documented_code_has_its_header_name() {
+        // The OpenHaptics HD error constants, in the order of the HD header.
+        let header: [(u32, &str); 22] = [
+            (0x0000, "HD_SUCCESS"),
+            (0x0100, "HD_INVALID_ENUM"),
+            (0x0101, "HD_INVALID_VALUE"),
+            (0x0102, "HD_INVALID_OPERATION"),
+            (0x0103, "HD_INVALID_INPUT_TYPE"),
+            (0x0104, "HD_BAD_HANDLE"),
+            (0x0200, "HD_WARM_MOTORS"),
+            (0x0201, "HD_EXCEEDED_MAX_FORCE"),
+            (0x0202, "HD_EXCEEDED_MAX_FORCE_IMPULSE"),
+            (0x0203, "HD_EXCEEDED_MAX_VELOCITY"),
+            (0x0204, "HD_FORCE_ERROR"),
+            (0x0300, "HD_DEVICE_FAULT"),
+            (0x0301, "HD_DEVICE_ALREADY_INITIATED"),
+            (0x0302, "HD_COMM_ERROR"),
+            (0x0303, "HD_COMM_CONFIG_ERROR"),
+            (0x0304, "HD_TIMER_ERROR"),
+            (0x0400, "HD_ILLEGAL_BEGIN"),
+            (0x0401, "HD_ILLEGAL_END"),
+            (0x0402, "HD_FRAME_ERROR"),
+            (0x0500, "HD_INVALID_PRIORITY"),
+            (0x0501, "HD_SCHEDULER_FULL"),
+            (0x0600, "HD_INVALID_LICENSE"),
+        ];
+        for (code, name) in header {
+            assert_eq!(error_name(code), name, "{code:#06x}");
+        }
+        assert_eq!(error_name(0x0700), "HD_UNKNOWN_ERROR");
+    }
+
+    #[test]
     fn error_classes_follow_client_practice() {
         // Recoverable: exceeded force, impulse, velocity. Fatal: warm motors, force error,
         // device/comm/timer faults, frame errors, scheduler and licence errors.
