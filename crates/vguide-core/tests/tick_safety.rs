@@ -254,3 +254,31 @@ fn semi_implicit_proxy_is_stable_where_explicit_euler_diverges() {
         );
     }
 }
+
+#[test]
+fn placing_the_proxy_refuses_non_finite_states_and_keeps_the_last_good_one() {
+    let mut c = builder(false, vguide_testkit::passive_with_speed_guidance(), 3.0).build();
+    let good = Point::new(0.05, 0.0, 0.0);
+    assert!(c.place_proxy(good, Vector::zeros()).is_ok());
+    for (p, v) in [
+        (Point::new(f64::NAN, 0.0, 0.0), Vector::zeros()),
+        (good, Vector::new(0.0, f64::INFINITY, 0.0)),
+    ] {
+        assert_eq!(
+            c.place_proxy(p, v),
+            Err(Fault::NonFiniteInput {
+                quantity: "proxy state"
+            })
+        );
+    }
+    // The proxy is where it was last placed: with the master there, no spring force.
+    let out = c.tick(
+        &MasterSample {
+            position: good,
+            velocity: Vector::zeros(),
+        },
+        1e-3,
+    );
+    assert!(out.fault.is_none());
+    assert!(out.force.norm() < 1e-12, "{}", out.force.norm());
+}
