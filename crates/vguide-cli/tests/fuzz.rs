@@ -104,8 +104,31 @@ fn mutate(seed: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
     v
 }
 
+/// The input under test and when it started, for the hang watchdog.
+type Current = std::sync::Arc<std::sync::Mutex<Option<(Instant, Vec<u8>)>>>;
+
+/// A thread that ends the whole test binary, showing the input, if one input runs for
+/// more than 5 s: a hang fails the run instead of stalling CI.
+fn hang_watchdog(target: &'static str, current: Current) {
+    std::thread::spawn(move || {
+        loop {
+            std::thread::sleep(Duration::from_millis(100));
+            let Ok(guard) = current.lock() else { return };
+            if let Some((began, input)) = guard.as_ref() {
+                if began.elapsed() > Duration::from_secs(5) {
+                    let shown = String::from_utf8_lossy(&input[..input.len().min(2000)]);
+                    eprintln!("fuzz {target}: an input has run for over 5 s (a hang): {shown:?}");
+                    std::process::exit(1);
+                }
+            }
+        }
+    });
+}
+
 /// Runs `parse` on mutated corpus inputs for the time budget; returns (inputs, ok, errors).
-fn fuzz(target: &str, parse: impl Fn(&[u8]) -> bool) -> (u64, u64, u64) {
+fn fuzz(target: &'static str, parse: impl Fn(&[u8]) -> bool) -> (u64, u64, u64) {
+    let current: Current = Default::default();
+    hang_watchdog(target, current.clone());
     let seeds = corpus(target);
     let seconds: f64 = std::env::var("VGUIDE_FUZZ_SECONDS")
         .ok()
@@ -122,8 +145,14 @@ fn fuzz(target: &str, parse: impl Fn(&[u8]) -> bool) -> (u64, u64, u64) {
     while start.elapsed() < budget {
         let input = mutate(&seeds[rng.random_range(0..seeds.len())], &mut rng);
         let began = Instant::now();
+        if let Ok(mut c) = current.lock() {
+            *c = Some((began, input.clone()));
+        }
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| parse(&input)));
         let took = began.elapsed();
+        if let Ok(mut c) = current.lock() {
+            *c = None;
+        }
         let shown = String::from_utf8_lossy(&input[..input.len().min(400)]).into_owned();
         let accepted = result.unwrap_or_else(|_| panic!("{target}: panicked on {shown:?}"));
         assert!(

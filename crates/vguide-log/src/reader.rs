@@ -117,6 +117,11 @@ impl Log {
         if self.untrusted.is_some() {
             return Ok(BTreeMap::new());
         }
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.metadata_unguarded()))
+            .unwrap_or_else(|_| Ok(BTreeMap::new()))
+    }
+
+    fn metadata_unguarded(&self) -> Result<BTreeMap<String, String>, LogError> {
         let mut options = enumset::EnumSet::new();
         options.insert(mcap::read::Options::IgnoreEndMagic);
         let reader = mcap::read::LinearReader::new_with_options(&self.bytes, options)
@@ -134,7 +139,23 @@ impl Log {
     }
 
     /// Calls `each(topic, json)` for every message that could be read, chunk CRCs checked.
-    fn messages(&self, mut each: impl FnMut(&str, &Value)) -> Result<Integrity, LogError> {
+    /// A panic inside the mcap reader (it has some on malformed records the structural
+    /// check does not model) is reported as damage, never passed on.
+    fn messages(&self, each: impl FnMut(&str, &Value)) -> Result<Integrity, LogError> {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.messages_unguarded(each)
+        }))
+        .unwrap_or_else(|_| {
+            Ok(Integrity::Damaged(
+                "the MCAP reader failed on a malformed record".into(),
+            ))
+        })
+    }
+
+    fn messages_unguarded(
+        &self,
+        mut each: impl FnMut(&str, &Value),
+    ) -> Result<Integrity, LogError> {
         if let Some(why) = &self.untrusted {
             return Ok(Integrity::Damaged(why.clone()));
         }

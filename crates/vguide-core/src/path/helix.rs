@@ -5,6 +5,10 @@ use nalgebra::Unit;
 use super::{Curve, Point, Projection, Vector, plane_basis};
 use crate::error::{CoreError, CoreResult, positive};
 
+/// Longest helix, m: longer ones are no path a hand follows, and their queries would be
+/// slow enough to block a servo loop.
+pub const MAX_LENGTH_M: f64 = 1000.0;
+
 /// A circular helix (open) about `axis` through `center`: it starts at
 /// `center + radius·e1` and rises by `pitch` along the axis per turn, for `turns` turns.
 ///
@@ -53,6 +57,15 @@ impl Helix {
         let axis = Unit::new_normalize(axis);
         let (e1, e2) = plane_basis(&axis);
         let rise_per_radian = pitch / TAU;
+        let length = radius.hypot(rise_per_radian) * TAU * turns;
+        if !(length.is_finite() && length <= MAX_LENGTH_M) {
+            return Err(CoreError::InvalidPath {
+                reason: format!(
+                    "a helix of {} m (radius {radius} m, pitch {pitch} m, {turns} turns): at most {MAX_LENGTH_M} m",
+                    crate::range::number(length)
+                ),
+            });
+        }
         Ok(Self {
             center,
             axis,

@@ -187,7 +187,7 @@ impl ScenarioConfig {
                 point("path.center", p.center)?,
                 unit("path.normal", p.normal)?.into_inner(),
                 p.radius,
-                p.pitch,
+                check_within("path.pitch", p.pitch, -1.0, 1.0)?,
                 // A helix of more turns than this is no path a hand follows, and its
                 // queries would block the servo thread.
                 check_within("path.turns", p.turns, 1e-3, 1000.0)?,
