@@ -150,43 +150,55 @@ fn step_case(spec: &StepSpec) -> (StepCase, Vec<(f64, f64)>) {
     (case, sim)
 }
 
-/// Fig. 2: the active fixture with speed guidance, v_d = 0, at two sample rates against
-/// the continuous G(s).
-fn fig2(dir: &Path, active_sys: &LinearProxySystem) -> Result<(Vec<StepCase>, PathBuf)> {
+/// The step response of `spec(dt)` simulated at T = 0.1 ms and 1 ms: the cases and their
+/// curves over the figure's window.
+fn at_both_rates<'a>(spec: impl Fn(f64) -> StepSpec<'a>) -> (Vec<StepCase>, Vec<Series>) {
     let mut cases = Vec::new();
     let mut series = Vec::new();
     for (dt, color, label) in [
         (1e-4, plot::BLUE, "sim, T = 0.1 ms"),
         (1e-3, plot::ORANGE, "sim, T = 1 ms"),
     ] {
-        let (case, sim) = step_case(&StepSpec {
-            fixture_name: "active",
-            fixture: active(true, K_PF, 0.0),
-            dt,
-            reference: active_sys,
-            steady_analytic: active_sys.steady_speed(STEP_N, 0.0),
-            analytic_model: "continuous G(s) = (s + a)/(m s^2 + m a s + k_r)",
-            with_modes: true,
-        });
+        let (case, sim) = step_case(&spec(dt));
         series.push(Series::solid(label, ms(&window(&sim)), color));
         cases.push(case);
     }
+    (cases, series)
+}
+
+/// One panel of master speed for the 0.4 N step (Table I).
+fn step_panel(path: &Path, figure: &str, series: Vec<Series>, lower_right: bool) -> Result<()> {
+    plot::draw(
+        path,
+        &[Panel {
+            title: format!("{figure}, master speed for a 0.4 N step (Table I)"),
+            x_label: "time (ms)".into(),
+            y_label: "speed (m/s)".into(),
+            series,
+            legend_lower_right: lower_right,
+        }],
+    )
+}
+
+/// Fig. 2: the active fixture with speed guidance, v_d = 0, at two sample rates against
+/// the continuous G(s).
+fn fig2(dir: &Path, active_sys: &LinearProxySystem) -> Result<(Vec<StepCase>, PathBuf)> {
+    let (cases, mut series) = at_both_rates(|dt| StepSpec {
+        fixture_name: "active",
+        fixture: active(true, K_PF, 0.0),
+        dt,
+        reference: active_sys,
+        steady_analytic: active_sys.steady_speed(STEP_N, 0.0),
+        analytic_model: "continuous G(s) = (s + a)/(m s^2 + m a s + k_r)",
+        with_modes: true,
+    });
     series.push(Series::dashed(
         "analytic G(s)",
         ms(&analytic_curve(active_sys)),
         plot::GREY,
     ));
     let path = dir.join("fig2_active_step.png");
-    plot::draw(
-        &path,
-        &[Panel {
-            title: "Fig. 2: active fixture, master speed for a 0.4 N step (Table I)".into(),
-            x_label: "time (ms)".into(),
-            y_label: "speed (m/s)".into(),
-            series,
-            legend_lower_right: false,
-        }],
-    )?;
+    step_panel(&path, "Fig. 2: active fixture", series, false)?;
     Ok((cases, path))
 }
 
@@ -198,24 +210,15 @@ fn fig3(dir: &Path, coupling: &Coupling) -> Result<(Vec<StepCase>, PathBuf)> {
     let v_ss = passive_steady_speed(coupling, &params, STEP_N, 0.0, 0.0);
     let k_delta_ss = params.speed_gain(0.0, v_ss);
     let passive_sys = LinearProxySystem::passive_frozen(MASS, 0.0, coupling, k_delta_ss);
-    let mut cases = Vec::new();
-    let mut series = Vec::new();
-    for (dt, color, label) in [
-        (1e-4, plot::BLUE, "sim, T = 0.1 ms"),
-        (1e-3, plot::ORANGE, "sim, T = 1 ms"),
-    ] {
-        let (case, sim) = step_case(&StepSpec {
-            fixture_name: "passive",
-            fixture,
-            dt,
-            reference: &passive_sys,
-            steady_analytic: v_ss,
-            analytic_model: "steady speed: fixed point of v = k_s k_d(v) f_h / (1 + k_s k_d(v) b); curve: linearised with k_d frozen at k_d(v_ss)",
-            with_modes: false,
-        });
-        series.push(Series::solid(label, ms(&window(&sim)), color));
-        cases.push(case);
-    }
+    let (cases, mut series) = at_both_rates(|dt| StepSpec {
+        fixture_name: "passive",
+        fixture,
+        dt,
+        reference: &passive_sys,
+        steady_analytic: v_ss,
+        analytic_model: "steady speed: fixed point of v = k_s k_d(v) f_h / (1 + k_s k_d(v) b); curve: linearised with k_d frozen at k_d(v_ss)",
+        with_modes: false,
+    });
     series.push(Series::dashed(
         format!("linearised at fixed point (k_δ = {k_delta_ss:.3})"),
         ms(&analytic_curve(&passive_sys)),
@@ -227,16 +230,7 @@ fn fig3(dir: &Path, coupling: &Coupling) -> Result<(Vec<StepCase>, PathBuf)> {
         plot::RED,
     ));
     let path = dir.join("fig3_passive_step.png");
-    plot::draw(
-        &path,
-        &[Panel {
-            title: "Fig. 3: passive fixture, master speed for a 0.4 N step (Table I)".into(),
-            x_label: "time (ms)".into(),
-            y_label: "speed (m/s)".into(),
-            series,
-            legend_lower_right: true,
-        }],
-    )?;
+    step_panel(&path, "Fig. 3: passive fixture", series, true)?;
     Ok((cases, path))
 }
 

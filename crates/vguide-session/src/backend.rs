@@ -120,6 +120,22 @@ fn missing(e: VendorError) -> Probe {
     }
 }
 
+type Devices = Result<Vec<String>, (String, Vec<String>)>;
+
+fn found(
+    library: PathBuf,
+    found_by: String,
+    devices: Devices,
+    check: Option<Result<String, String>>,
+) -> Probe {
+    Probe::Found {
+        library,
+        found_by,
+        devices,
+        check,
+    }
+}
+
 fn probe_openhaptics(lib: Option<&Path>, check_s: Option<f64>) -> Probe {
     let p = match openhaptics::probe(lib, check_s) {
         Ok(p) => p,
@@ -146,12 +162,7 @@ fn probe_openhaptics(lib: Option<&Path>, check_s: Option<f64>) -> Probe {
             check_s.unwrap_or(0.0)
         ))
     });
-    Probe::Found {
-        library: p.library,
-        found_by: p.found_by,
-        devices,
-        check,
-    }
+    found(p.library, p.found_by, devices, check)
 }
 
 fn probe_forcedimension(lib: Option<&Path>, check_s: Option<f64>) -> Probe {
@@ -184,12 +195,7 @@ fn probe_forcedimension(lib: Option<&Path>, check_s: Option<f64>) -> Probe {
             check_s.unwrap_or(0.0)
         ))
     });
-    Probe::Found {
-        library: p.library,
-        found_by: p.found_by,
-        devices,
-        check,
-    }
+    found(p.library, p.found_by, devices, check)
 }
 
 /// Probes one backend; `lib` is its library where given, `check_s` the length of a
