@@ -16,6 +16,7 @@ pub mod limits;
 pub mod path;
 pub mod pause;
 pub mod range;
+pub mod registration;
 pub mod speed;
 pub mod tracking;
 
@@ -30,6 +31,7 @@ pub mod prelude {
         Circle, Curve, Helix, LineSegment, Path, Point, Polyline, Projection, Vector,
     };
     pub use crate::pause::{Pause, PauseSchedule};
+    pub use crate::registration::Registration;
     pub use crate::speed::SpeedProfile;
     pub use crate::tracking::{Tracker, TrackingConfig};
 }

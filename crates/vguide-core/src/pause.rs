@@ -38,6 +38,16 @@ pub struct PauseSchedule {
 }
 
 impl PauseSchedule {
+    /// The schedule on a path scaled by `k`: pause points move with the arclength; dwell
+    /// times and the reach distance stay.
+    pub fn scaled(&self, k: f64) -> Self {
+        let mut out = self.clone();
+        for p in &mut out.pauses {
+            p.s *= k;
+        }
+        out
+    }
+
     /// Default `reach_m`: 1 mm.
     pub const DEFAULT_REACH_M: f64 = 0.001;
     /// Default `resume_ramp_s`: 0.2 s.

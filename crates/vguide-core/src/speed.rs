@@ -42,6 +42,31 @@ pub enum SpeedProfile {
 }
 
 impl SpeedProfile {
+    /// The profile of a path scaled by `k` (see [`Registration`](crate::registration)):
+    /// arclengths and speeds both scale, so the motion keeps its timing.
+    pub fn scaled(&self, k: f64) -> Self {
+        match self {
+            Self::Constant { speed } => Self::Constant { speed: speed * k },
+            Self::Sinusoid {
+                mean,
+                amplitude,
+                cycles,
+                phase,
+                length,
+            } => Self::Sinusoid {
+                mean: mean * k,
+                amplitude: amplitude * k,
+                cycles: *cycles,
+                phase: *phase,
+                length: length * k,
+            },
+            Self::Table { s, v } => Self::Table {
+                s: s.iter().map(|x| x * k).collect(),
+                v: v.iter().map(|x| x * k).collect(),
+            },
+        }
+    }
+
     /// A constant speed (`>= 0`).
     pub fn constant(speed: f64) -> CoreResult<Self> {
         Ok(Self::Constant {

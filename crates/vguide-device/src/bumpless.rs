@@ -52,6 +52,13 @@ impl Bumpless {
         }
     }
 
+    /// Guidance off at once: the next output is zero, with no fade.
+    pub fn release(&mut self) {
+        self.gain = 0.0;
+        self.gain_target = 0.0;
+        self.clear();
+    }
+
     /// True while guidance is paused or fading.
     pub fn guidance_gain(&self) -> f64 {
         self.gain
@@ -124,6 +131,26 @@ mod tests {
         let bound = (old - new).norm() * 1e-3 / 0.2;
         assert!(largest <= bound * (1.0 + 1e-9), "{largest} vs {bound}");
         assert!(!b.blending());
+    }
+
+    #[test]
+    fn release_zeroes_at_once_and_resume_fades_in() {
+        let mut b = Bumpless::new(0.1);
+        let f = Vector::new(3.0, -1.0, 0.5);
+        assert_eq!(b.apply(f, 1e-3), f);
+        b.release();
+        assert_eq!(
+            b.apply(f, 1e-3),
+            Vector::zeros(),
+            "zero on the very next tick"
+        );
+        assert_eq!(b.apply(f, 1e-3), Vector::zeros(), "and held there");
+        b.set_guidance(true);
+        let first = b.apply(f, 1e-3);
+        assert!(
+            (first - f * 0.01).norm() < 1e-12,
+            "fades in from zero: {first}"
+        );
     }
 
     #[test]

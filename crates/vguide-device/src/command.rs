@@ -16,6 +16,12 @@ pub enum LoopCommand {
     PauseGuidance,
     /// Fade guidance force back in, with the proxy re-seated at the master.
     ResumeGuidance,
+    /// Zero force at once (no fade: dropping force is always safe) and hold it at zero
+    /// until [`ResumeGuidance`](Self::ResumeGuidance). For a controller that went away.
+    Release,
+    /// Clear a latched fault: the controller and the supervisor restart, and force comes
+    /// back only through safe engage.
+    ResetFault,
     /// A trial starts (logged as an event).
     TrialStart(u32),
     /// A trial ends (logged as an event).
@@ -32,6 +38,8 @@ impl LoopCommand {
             Self::SetCoupling(_) => "set_coupling",
             Self::PauseGuidance => "pause",
             Self::ResumeGuidance => "resume",
+            Self::Release => "release",
+            Self::ResetFault => "reset_fault",
             Self::TrialStart(_) => "trial_start",
             Self::TrialEnd(_) => "trial_end",
             Self::Stop => "stop",

@@ -16,7 +16,7 @@ pub mod writer;
 pub use reader::{
     Integrity, LogSummary, TrialSummary, export_csv, read_config, read_metadata, records, summarise,
 };
-pub use writer::{LogError, LogHeader, WriterHandle, spawn_writer};
+pub use writer::{ClosedTrialLog, LogError, LogHeader, TrialLog, WriterHandle, spawn_writer};
 
 /// Topic of the per-tick state.
 pub const STATE_TOPIC: &str = "/vguide/state";

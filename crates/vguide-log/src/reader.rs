@@ -27,6 +27,10 @@ pub struct TrialSummary {
     pub speed_err_mean: f64,
     /// RMS of `|v_m| − v_d` over ticks, m/s.
     pub speed_err_rms: f64,
+    /// Mean distance from the path over ticks, m.
+    pub path_dev_mean: f64,
+    /// Largest distance from the path, m.
+    pub path_dev_max: f64,
     /// Ticks in the trial.
     pub ticks: u64,
 }
@@ -226,6 +230,8 @@ impl SpeedMatching {
                 covered_m: 0.0,
                 speed_err_mean: 0.0,
                 speed_err_rms: 0.0,
+                path_dev_mean: 0.0,
+                path_dev_max: 0.0,
                 ticks: 0,
             },
             path_length,
@@ -248,6 +254,10 @@ impl SpeedMatching {
         s.t_end = r.t;
         s.ticks += 1;
         let e = r.speed() - r.v_d;
+        if r.path_dist.is_finite() {
+            s.path_dev_mean += r.path_dist;
+            s.path_dev_max = s.path_dev_max.max(r.path_dist);
+        }
         self.sum += e;
         self.sum_sq += e * e;
         if let Some(last) = self.last_s {
@@ -271,6 +281,7 @@ impl SpeedMatching {
         let n = self.summary.ticks.max(1) as f64;
         self.summary.speed_err_mean = self.sum / n;
         self.summary.speed_err_rms = (self.sum_sq / n).sqrt();
+        self.summary.path_dev_mean /= n;
         self.summary
     }
 }

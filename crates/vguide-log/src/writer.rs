@@ -4,8 +4,8 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -69,19 +69,81 @@ pub struct LogHeader {
 pub struct WriterHandle {
     done: Arc<AtomicBool>,
     thread: JoinHandle<Result<u64, LogError>>,
+    trials: Arc<TrialLogs>,
+}
+
+/// A per-trial log, written beside the session's log from a trial's start mark to its end
+/// mark.
+#[derive(Debug, Clone)]
+pub struct TrialLog {
+    /// The trial number of the marks.
+    pub trial: u32,
+    /// The file.
+    pub path: PathBuf,
+    /// Its header (metadata: subject, condition, trial).
+    pub header: LogHeader,
+}
+
+/// A closed per-trial log.
+#[derive(Debug)]
+pub struct ClosedTrialLog {
+    /// The trial number.
+    pub trial: u32,
+    /// The file.
+    pub path: PathBuf,
+    /// Messages written, or why the file could not be written.
+    pub outcome: Result<u64, LogError>,
+    /// The end mark was reached (false: the session ended first).
+    pub ended: bool,
+}
+
+/// Trial logs waiting for their start mark, and those closed.
+#[derive(Debug, Default)]
+struct TrialLogs {
+    queued: Mutex<Vec<TrialLog>>,
+    closed: Mutex<Vec<ClosedTrialLog>>,
 }
 
 impl WriterHandle {
     /// Tells the writer the loop has ended, waits for it to drain and close the file, and
     /// returns the number of messages written.
     pub fn finish(self) -> Result<u64, LogError> {
+        self.finish_all().0
+    }
+
+    /// Queues a per-trial log: it opens at the loop's `TrialStart(trial)` mark and closes at
+    /// `TrialEnd(trial)`. Queue it before sending the mark.
+    pub fn queue_trial_log(&self, log: TrialLog) {
+        if let Ok(mut q) = self.trials.queued.lock() {
+            q.push(log);
+        }
+    }
+
+    /// The trial logs closed since the last call.
+    pub fn closed_trial_logs(&self) -> Vec<ClosedTrialLog> {
+        self.trials
+            .closed
+            .lock()
+            .map(|mut c| std::mem::take(&mut *c))
+            .unwrap_or_default()
+    }
+
+    /// Like [`finish`](Self::finish), and also returns the trial logs closed at the end.
+    pub fn finish_all(self) -> (Result<u64, LogError>, Vec<ClosedTrialLog>) {
         self.done.store(true, Ordering::SeqCst);
-        self.thread.join().unwrap_or_else(|_| {
+        let result = self.thread.join().unwrap_or_else(|_| {
             Err(LogError::Mcap {
                 path: PathBuf::new(),
                 message: "the log writer thread panicked".into(),
             })
-        })
+        });
+        let closed = self
+            .trials
+            .closed
+            .lock()
+            .map(|mut c| std::mem::take(&mut *c))
+            .unwrap_or_default();
+        (result, closed)
     }
 }
 
@@ -304,22 +366,34 @@ pub fn spawn_writer(
     let mut sink = Sink::open(path, &header)?;
     let done = Arc::new(AtomicBool::new(false));
     let done_flag = done.clone();
+    let trials = Arc::new(TrialLogs::default());
+    let trial_logs = trials.clone();
     let thread = std::thread::Builder::new()
         .name("vguide-log".into())
         .spawn(move || {
             let mut timing = TimingWindow::default();
+            let mut trial: Option<OpenTrial> = None;
             loop {
                 let finishing = done_flag.load(Ordering::SeqCst);
                 let mut any = false;
                 while let Ok(event) = events.pop() {
                     any = true;
                     if let LogEvent::Tick(r) = &event {
-                        sink.write(STATE, r.t, &tick_json(r))?;
+                        let body = tick_json(r);
+                        sink.write(STATE, r.t, &body)?;
+                        if let Some(open) = trial.as_mut() {
+                            open.write(STATE, r.t, &body);
+                        }
                         if let Some(stats) = timing.push(r) {
                             sink.write(TIMING, r.t, &stats)?;
                         }
                     } else if let Some((t, body)) = event_json(&event) {
+                        trial_mark(&event, &trial_logs, &mut trial, true);
                         sink.write(EVENTS, t, &body)?;
+                        if let Some(open) = trial.as_mut() {
+                            open.write(EVENTS, t, &body);
+                        }
+                        trial_mark(&event, &trial_logs, &mut trial, false);
                     }
                     sink.flush_if_due()?;
                 }
@@ -331,6 +405,9 @@ pub fn spawn_writer(
                     std::thread::sleep(Duration::from_millis(2));
                 }
             }
+            if let Some(open) = trial.take() {
+                open.close(&trial_logs, false);
+            }
             let result = sink.writer.finish();
             result.map_err(|e| sink.err(e))?;
             Ok(sink.written)
@@ -339,5 +416,79 @@ pub fn spawn_writer(
             path: path.to_path_buf(),
             source,
         })?;
-    Ok(WriterHandle { done, thread })
+    Ok(WriterHandle {
+        done,
+        thread,
+        trials,
+    })
+}
+
+/// A trial log being written. A write error is kept and reported when it closes; the
+/// session's own log goes on.
+struct OpenTrial {
+    trial: u32,
+    path: PathBuf,
+    sink: Result<Sink, LogError>,
+}
+
+impl OpenTrial {
+    fn write(&mut self, slot: usize, t: f64, body: &Value) {
+        let failed = match self.sink.as_mut() {
+            Ok(sink) => sink
+                .write(slot, t, body)
+                .and_then(|()| sink.flush_if_due())
+                .err(),
+            Err(_) => None,
+        };
+        if let Some(e) = failed {
+            self.sink = Err(e);
+        }
+    }
+
+    fn close(self, logs: &TrialLogs, ended: bool) {
+        let outcome = self.sink.and_then(|mut sink| {
+            let result = sink.writer.finish();
+            result.map_err(|e| sink.err(e))?;
+            Ok(sink.written)
+        });
+        if let Ok(mut closed) = logs.closed.lock() {
+            closed.push(ClosedTrialLog {
+                trial: self.trial,
+                path: self.path,
+                outcome,
+                ended,
+            });
+        }
+    }
+}
+
+/// Opens a queued trial log at its start mark (`before` the mark is written, so the mark is
+/// in it) and closes it at its end mark (after).
+fn trial_mark(event: &LogEvent, logs: &TrialLogs, open: &mut Option<OpenTrial>, before: bool) {
+    use vguide_device::command::LoopCommand;
+    let LogEvent::Command { command, .. } = event else {
+        return;
+    };
+    match (*command, before) {
+        (LoopCommand::TrialStart(n), true) => {
+            if let Some(previous) = open.take() {
+                previous.close(logs, false);
+            }
+            let queued = logs.queued.lock().ok().and_then(|mut q| {
+                let i = q.iter().position(|l| l.trial == n)?;
+                Some(q.remove(i))
+            });
+            *open = queued.map(|log| OpenTrial {
+                trial: n,
+                sink: Sink::open(&log.path, &log.header),
+                path: log.path,
+            });
+        }
+        (LoopCommand::TrialEnd(n), false) if open.as_ref().is_some_and(|o| o.trial == n) => {
+            if let Some(done) = open.take() {
+                done.close(logs, true);
+            }
+        }
+        _ => {}
+    }
 }

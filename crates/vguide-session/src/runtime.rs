@@ -12,7 +12,8 @@ use serde_json::json;
 use vguide_core::path::Curve;
 use vguide_device::clock::MonotonicClock;
 use vguide_device::command::LoopCommand;
-use vguide_device::device::HapticDevice;
+use vguide_device::device::{Capabilities, HapticDevice};
+use vguide_device::probe::VectorCell;
 use vguide_device::record::TickRecord;
 use vguide_device::servo::{LoopConfig, LoopReport, ServoLoop};
 use vguide_device::snapshot::Snapshot;
@@ -47,6 +48,9 @@ pub struct SessionHandle {
     writer: WriterHandle,
     config: SessionConfig,
     notes: Vec<String>,
+    header: LogHeader,
+    capabilities: Capabilities,
+    pointer: Option<Arc<VectorCell>>,
     _guard: Guard,
 }
 
@@ -61,6 +65,7 @@ struct Parts<D> {
     device: D,
     controller: vguide_core::controller::Controller,
     hand_force: Option<Arc<vguide_device::probe::ForceCell>>,
+    pointer: Option<Arc<VectorCell>>,
     notes: Vec<String>,
 }
 
@@ -78,6 +83,7 @@ fn open_sim(
     );
     Ok(Parts {
         hand_force: Some(device.hand_force()),
+        pointer: device.pointer(),
         device,
         controller: scenario.controller,
         notes: Vec::new(),
@@ -96,6 +102,7 @@ fn open_hd(config: &SessionConfig) -> Result<Parts<HdDevice>, SessionError> {
         device: HdDevice::open(api, None)?,
         controller,
         hand_force: None,
+        pointer: None,
         notes: vec![note],
     })
 }
@@ -126,6 +133,7 @@ fn open_dhd(config: &SessionConfig) -> Result<Parts<DhdDevice>, SessionError> {
         device,
         controller,
         hand_force: None,
+        pointer: None,
         notes,
     })
 }
@@ -245,11 +253,8 @@ fn launch<D: SessionDevice>(
     let stop = Arc::new(AtomicBool::new(false));
     let guard = Guard::new(stop.clone(), config.signals)?;
     let (log_tx, log_rx) = rtrb::RingBuffer::new(LOG_CAPACITY);
-    let writer = vguide_log::spawn_writer(
-        &config.log,
-        log_rx,
-        log_header(&config, &parts.device, &parts.controller, &supervisor),
-    )?;
+    let header = log_header(&config, &parts.device, &parts.controller, &supervisor);
+    let writer = vguide_log::spawn_writer(&config.log, log_rx, header.clone())?;
     let (command_tx, command_rx) = rtrb::RingBuffer::new(COMMAND_CAPACITY);
     let snapshot = Arc::new(Snapshot::default());
     let loop_config = LoopConfig {
@@ -297,6 +302,9 @@ fn launch<D: SessionDevice>(
         writer,
         config,
         notes: parts.notes,
+        header,
+        capabilities: caps,
+        pointer: parts.pointer,
         _guard: guard,
     })
 }
@@ -321,6 +329,47 @@ impl SessionHandle {
     /// Lines from opening the backend (which library, which device).
     pub fn notes(&self) -> &[String] {
         &self.notes
+    }
+
+    /// The device's capabilities (model, ratings, workspace).
+    pub fn capabilities(&self) -> &Capabilities {
+        &self.capabilities
+    }
+
+    /// The target of a pointer-led simulated hand (`[input] kind = "pointer"` on the `sim`
+    /// backend), device frame, m.
+    pub fn pointer(&self) -> Option<&Arc<VectorCell>> {
+        self.pointer.as_ref()
+    }
+
+    /// Starts trial `trial`: a log of its own at `path` (the session's header with
+    /// `metadata` over it: subject, condition, trial) opens at the mark, and the mark goes
+    /// into the session's log too.
+    pub fn start_trial(
+        &self,
+        trial: u32,
+        path: &std::path::Path,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<(), SessionError> {
+        let mut header = self.header.clone();
+        header.metadata.extend(metadata);
+        self.writer.queue_trial_log(vguide_log::TrialLog {
+            trial,
+            path: path.to_path_buf(),
+            header,
+        });
+        self.send(LoopCommand::TrialStart(trial))
+    }
+
+    /// Ends trial `trial`; its log closes at the mark (see
+    /// [`closed_trial_logs`](Self::closed_trial_logs)).
+    pub fn end_trial(&self, trial: u32) -> Result<(), SessionError> {
+        self.send(LoopCommand::TrialEnd(trial))
+    }
+
+    /// The trial logs closed since the last call.
+    pub fn closed_trial_logs(&self) -> Vec<vguide_log::ClosedTrialLog> {
+        self.writer.closed_trial_logs()
     }
 
     /// Sends a command, applied at the start of the next tick.

@@ -27,16 +27,32 @@ fn marked_trials_are_summarised_with_eq_23_and_the_speed_error() {
     .validate()
     .unwrap();
     let handle = start(config).unwrap();
+    let trial_log = dir.join("trial-2.mcap");
     for (trial, (from, to)) in [(0.5, 1.2), (1.4, 2.2)].into_iter().enumerate() {
         wait_until(&handle, from);
-        handle
-            .send(LoopCommand::TrialStart(trial as u32 + 1))
-            .unwrap();
+        if trial == 0 {
+            handle
+                .send(LoopCommand::TrialStart(trial as u32 + 1))
+                .unwrap();
+        } else {
+            let metadata = [("subject", "S07"), ("condition", "passive")]
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .into();
+            handle.start_trial(2, &trial_log, metadata).unwrap();
+        }
         wait_until(&handle, to);
         handle
             .send(LoopCommand::TrialEnd(trial as u32 + 1))
             .unwrap();
     }
+    // The trial log closes at its end mark, while the session goes on.
+    let mut closed = Vec::new();
+    while closed.is_empty() && !handle.is_finished() {
+        std::thread::sleep(Duration::from_millis(5));
+        closed = handle.closed_trial_logs();
+    }
+    assert_eq!(closed.len(), 1, "{closed:?}");
+    assert!(closed[0].ended && closed[0].trial == 2 && closed[0].outcome.is_ok());
     let report = handle.wait().unwrap();
     assert_eq!(report.failure(), None);
 
@@ -91,5 +107,17 @@ fn marked_trials_are_summarised_with_eq_23_and_the_speed_error() {
         let (from, to) = [(0.5, 1.2), (1.4, 2.2)][k];
         assert!(trial.t_start >= from && trial.t_end >= to, "{trial:?}");
     }
+    // The trial's own log: its metadata, and exactly the session's ticks between the marks.
+    let own = vguide_log::summarise(&trial_log).unwrap();
+    assert_eq!(own.metadata["subject"], "S07");
+    assert_eq!(own.metadata["condition"], "passive");
+    assert_eq!(own.metadata["device"], "sim");
+    assert_eq!(own.trials.len(), 1);
+    assert_eq!(own.trials[0], summary.trials[1]);
+    let own_records = vguide_log::records(&trial_log).unwrap();
+    let (t0, t1) = (summary.trials[1].t_start, summary.trials[1].t_end);
+    let between: Vec<_> = records.iter().filter(|r| r.t >= t0 && r.t <= t1).collect();
+    assert_eq!(own_records.len(), between.len());
+    assert!(own_records.iter().zip(&between).all(|(a, b)| a == *b));
     let _ = std::fs::remove_dir_all(&dir);
 }

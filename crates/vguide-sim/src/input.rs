@@ -2,9 +2,12 @@
 
 use std::f64::consts::TAU;
 
+use std::sync::Arc;
+
 use nalgebra::Unit;
 use vguide_core::path::{Curve, Path, Point, Vector};
 use vguide_core::tracking::{Tracker, TrackingConfig};
+use vguide_device::probe::VectorCell;
 
 /// A scripted hand force, evaluated once per servo tick and held over it.
 #[derive(Debug, Clone)]
@@ -55,6 +58,10 @@ pub enum HandInput {
         /// branch.
         tracker: Box<Tracker>,
     },
+    /// A hand led by a pointer: a spring and damper from the master to a target point
+    /// stored from another thread (the trainer's mouse), saturated at `max_force`. No
+    /// target stored (NaN) means the hand lets go.
+    Pointer(Box<PointerHand>),
     /// Samples `(t, f)` interpolated linearly, held at the ends.
     Table {
         /// Strictly increasing times, s.
@@ -64,7 +71,62 @@ pub enum HandInput {
     },
 }
 
+/// The pointer-led hand's state.
+#[derive(Debug, Clone)]
+pub struct PointerHand {
+    /// The target, device frame, m.
+    pub target_m: Arc<VectorCell>,
+    /// N/m.
+    pub stiffness: f64,
+    /// N·s/m.
+    pub damping: f64,
+    /// N.
+    pub max_force: f64,
+    /// The previous call's time and master position, for the velocity.
+    last: Option<(f64, Point)>,
+}
+
+impl PointerHand {
+    /// A hand with no target yet.
+    pub fn new(stiffness: f64, damping: f64, max_force: f64) -> Self {
+        Self {
+            target_m: Arc::new(VectorCell::default()),
+            stiffness,
+            damping,
+            max_force,
+            last: None,
+        }
+    }
+
+    fn force(&mut self, t: f64, x: &Point) -> Vector {
+        let velocity = match self.last {
+            Some((t0, x0)) if t > t0 => (x - x0) / (t - t0),
+            _ => Vector::zeros(),
+        };
+        self.last = Some((t, *x));
+        let target = self.target_m.load();
+        if !target.iter().all(|v| v.is_finite()) {
+            return Vector::zeros();
+        }
+        let f = (Point::from(target) - x) * self.stiffness - velocity * self.damping;
+        let norm = f.norm();
+        if norm > self.max_force {
+            f * (self.max_force / norm)
+        } else {
+            f
+        }
+    }
+}
+
 impl HandInput {
+    /// The target cell of a pointer-led hand.
+    pub fn pointer(&self) -> Option<Arc<VectorCell>> {
+        match self {
+            HandInput::Pointer(hand) => Some(hand.target_m.clone()),
+            _ => None,
+        }
+    }
+
     /// A `tangent` input with a fresh tracker.
     pub fn tangent(
         magnitude: f64,
@@ -128,6 +190,7 @@ impl HandInput {
                     Vector::zeros()
                 }
             }
+            HandInput::Pointer(hand) => hand.force(t, x),
             HandInput::Table { t: ts, f } => {
                 let i = ts.partition_point(|&x| x <= t);
                 if i == 0 {

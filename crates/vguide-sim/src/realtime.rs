@@ -64,6 +64,11 @@ impl<C: Clock> SimulatedDevice<C> {
         }
     }
 
+    /// The target cell of a pointer-led hand (`[input] kind = "pointer"`), device frame, m.
+    pub fn pointer(&self) -> Option<Arc<vguide_device::probe::VectorCell>> {
+        self.hand.pointer()
+    }
+
     /// The cell the hand's force is stored in at every read, for the servo loop's log.
     pub fn hand_force(&self) -> Arc<ForceCell> {
         self.hand_force.clone()

@@ -186,3 +186,35 @@ fn guide_paths_need_a_readable_current_guide() {
         &["path.min_speed_fraction", "[0, 1]"],
     );
 }
+
+#[test]
+fn a_registration_moves_the_path_the_start_and_scales_the_speed() {
+    use vguide_core::path::{Curve, Point};
+    let s = parse(
+        "[path]\nkind = \"line\"\nstart = [0, 0, 0]\nend = [0.1, 0, 0]\n\
+         [speed]\nkind = \"constant\"\nvalue = 0.04\n\
+         [registration]\ntranslation = [0.01, 0.02, 0.03]\nrotation = [0, 0, 90]\nscale = 0.5\n",
+    )
+    .unwrap();
+    let path = s.controller.field().path();
+    // x in the path frame is y in the device frame, at half the size.
+    assert!((path.point(0.0) - Point::new(0.01, 0.02, 0.03)).norm() < 1e-12);
+    assert!((path.point(path.length()) - Point::new(0.01, 0.07, 0.03)).norm() < 1e-12);
+    assert!((s.device.position() - Point::new(0.01, 0.02, 0.03)).norm() < 1e-12);
+    let v_d = s.controller.field().speed_profile().at(0.02);
+    assert!(
+        (v_d - 0.02).abs() < 1e-12,
+        "speed scales with the path: {v_d}"
+    );
+}
+
+#[test]
+fn a_bad_registration_is_refused_by_key() {
+    let e = parse("[registration]\nscale = 0\n").unwrap_err();
+    assert!(
+        e.contains("registration.scale") && e.contains("0.001"),
+        "{e}"
+    );
+    let e = parse("[registration]\nrotation = [0, 0, 1e9]\n").unwrap_err();
+    assert!(e.contains("registration.rotation"), "{e}");
+}

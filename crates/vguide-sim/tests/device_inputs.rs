@@ -114,3 +114,34 @@ fn scripted_inputs_take_their_documented_values() {
     let mut tangent = HandInput::tangent(0.4, 0.0, TrackingConfig::default()).unwrap();
     assert!((tangent.force(0.0, &x, &line) - Vector::new(0.4, 0.0, 0.0)).norm() < 1e-12);
 }
+
+#[test]
+fn the_pointer_hand_is_a_saturated_spring_damper_that_lets_go_without_a_target() {
+    use vguide_sim::input::PointerHand;
+    let path: Path = LineSegment::new(Point::origin(), Point::new(0.1, 0.0, 0.0))
+        .unwrap()
+        .into();
+    let mut input = HandInput::Pointer(Box::new(PointerHand::new(100.0, 2.0, 1.5)));
+    let target = input.pointer().unwrap();
+    let x = Point::new(0.01, 0.0, 0.0);
+    assert_eq!(
+        input.force(0.0, &x, &path),
+        Vector::zeros(),
+        "no target: no force"
+    );
+    target.store(&Vector::new(0.015, 0.002, 0.0));
+    // At rest (same point twice): k (target − x).
+    let f = input.force(0.001, &x, &path);
+    assert!((f - Vector::new(0.5, 0.2, 0.0)).norm() < 1e-12, "{f}");
+    // Moving at 0.1 m/s along x: the damper takes b·v off.
+    let x2 = Point::new(0.0101, 0.0, 0.0);
+    let f2 = input.force(0.002, &x2, &path);
+    let expected = Vector::new(100.0 * 0.0049 - 2.0 * 0.1, 0.2, 0.0);
+    assert!((f2 - expected).norm() < 1e-9, "{f2} vs {expected}");
+    // Far away: saturated at 1.5 N, pointing at the target.
+    target.store(&Vector::new(1.0, 0.0, 0.0));
+    let f3 = input.force(0.003, &x2, &path);
+    assert!((f3.norm() - 1.5).abs() < 1e-12 && f3.x > 0.0, "{f3}");
+    target.clear();
+    assert_eq!(input.force(0.004, &x2, &path), Vector::zeros(), "let go");
+}

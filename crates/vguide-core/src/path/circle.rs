@@ -26,6 +26,19 @@ pub struct Circle {
 }
 
 impl Circle {
+    /// This circle in the device's frame (see [`Registration`](crate::registration)),
+    /// starting where the mapped start point is.
+    pub fn registered(&self, r: &crate::registration::Registration) -> CoreResult<Self> {
+        let mut c = Self::new(
+            r.point_to_device(&self.center),
+            self.radius * r.scale(),
+            r.direction_to_device(&self.normal),
+        )?;
+        c.e1 = r.direction_to_device(&self.e1);
+        c.e2 = r.direction_to_device(&self.e2);
+        Ok(c)
+    }
+
     /// A circle of positive radius about a non-zero normal.
     pub fn new(center: Point, radius: f64, normal: Vector) -> CoreResult<Self> {
         if !center.iter().all(|c| c.is_finite()) {

@@ -35,6 +35,21 @@ pub struct Helix {
 const SCAN_STEP_RAD: f64 = 0.25;
 
 impl Helix {
+    /// This helix in the device's frame (see [`Registration`](crate::registration)),
+    /// starting where the mapped start point is.
+    pub fn registered(&self, r: &crate::registration::Registration) -> CoreResult<Self> {
+        let mut h = Self::new(
+            r.point_to_device(&self.center),
+            r.direction_to_device(&self.axis),
+            self.radius * r.scale(),
+            self.rise_per_radian * TAU * r.scale(),
+            self.turns,
+        )?;
+        h.e1 = r.direction_to_device(&self.e1);
+        h.e2 = r.direction_to_device(&self.e2);
+        Ok(h)
+    }
+
     /// A helix with positive radius and turns; `pitch` (m per turn) may be any finite value.
     pub fn new(
         center: Point,

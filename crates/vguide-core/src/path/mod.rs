@@ -147,6 +147,30 @@ impl From<Polyline> for Path {
 
 /// Two unit vectors `(e1, e2)` completing `n` to a right-handed orthonormal frame, with
 /// `e1 × e2 = n`. Deterministic, so a circle with normal `+z` starts on `+x`.
+impl Path {
+    /// This path in the device's frame: every point mapped by `r`, lengths scaled by its
+    /// scale; point `s` of this path is point `k·s` of the registered one.
+    pub fn registered(
+        &self,
+        r: &crate::registration::Registration,
+    ) -> crate::error::CoreResult<Path> {
+        Ok(match self {
+            Path::Line(l) => LineSegment::new(
+                r.point_to_device(&l.point(0.0)),
+                r.point_to_device(&l.point(l.length())),
+            )?
+            .into(),
+            Path::Circle(c) => c.registered(r)?.into(),
+            Path::Helix(h) => h.registered(r)?.into(),
+            Path::Polyline(p) => Polyline::new(
+                p.vertices().iter().map(|v| r.point_to_device(v)).collect(),
+                p.is_closed(),
+            )?
+            .into(),
+        })
+    }
+}
+
 pub(crate) fn plane_basis(n: &Unit<Vector>) -> (Vector, Vector) {
     let seed = if n.x.abs() < 0.9 {
         Vector::x()

@@ -145,6 +145,12 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
                         .place_proxy(self.last_position_read, self.velocity_estimate);
                     self.bumpless.set_guidance(true);
                 }
+                LoopCommand::Release => self.bumpless.release(),
+                LoopCommand::ResetFault => {
+                    self.controller.reset();
+                    self.supervisor.reset();
+                    self.bumpless.clear();
+                }
                 LoopCommand::TrialStart(_) | LoopCommand::TrialEnd(_) => {}
                 LoopCommand::Stop => self.stop.store(true, Ordering::SeqCst),
             }

@@ -34,6 +34,7 @@ fn input_keys(kind: InputKind) -> &'static [&'static str] {
         InputKind::Sinusoid => &["magnitude", "direction", "start", "frequency", "phase"],
         InputKind::Tangent => &["magnitude", "start"],
         InputKind::Csv => &["file"],
+        InputKind::Pointer => &["magnitude", "stiffness"],
     }
 }
 

@@ -8,7 +8,7 @@ use crate::device::{DeviceParams, SimDevice};
 use crate::error::{
     SimError, check_finite, check_non_negative, check_positive, check_within, core,
 };
-use crate::input::HandInput;
+use crate::input::{HandInput, PointerHand};
 
 use super::data::{point, unit};
 use super::*;
@@ -66,12 +66,19 @@ impl ScenarioConfig {
         check_within("device.mass", d.mass, 1e-3, 100.0)?;
         check_within("device.damping", d.damping, 0.0, 1e3)?;
         check_within("device.coulomb", d.coulomb, 0.0, MAX_HAND_FORCE_N)?;
+        let registration = self.registration()?;
         let device = SimDevice::new(
             params,
-            point("initial.position", self.initial.position)?,
-            point("initial.velocity", self.initial.velocity)?.coords,
+            registration.point_to_device(&point("initial.position", self.initial.position)?),
+            registration
+                .direction_to_device(&point("initial.velocity", self.initial.velocity)?.coords)
+                * registration.scale(),
         )?;
-        let input = self.build_input(controller.tracker().config())?;
+        let mut input = self.build_input(controller.tracker().config())?;
+        if let HandInput::Pointer(hand) = &mut input {
+            // A damping ratio of 0.7 on the device's mass.
+            hand.damping = 1.4 * (hand.stiffness * d.mass).sqrt();
+        }
         let mut warnings = self.notes.clone();
         let coupling = controller.coupling();
         if controller.fixture().uses_proxy() {
@@ -107,6 +114,18 @@ impl ScenarioConfig {
                 (path, speed, PauseSchedule::empty())
             }
         };
+        let registration = self.registration()?;
+        let (path, speed, pauses) = if registration.is_identity() {
+            (path, speed, pauses)
+        } else {
+            let k = registration.scale();
+            (
+                path.registered(&registration)
+                    .map_err(core("[registration]"))?,
+                speed.scaled(k),
+                pauses.scaled(k),
+            )
+        };
         let f = &self.fixture;
         check_non_negative("path.end_ramp", self.path.end_ramp)?;
         let field = GuidanceField::new(path, speed, f.k_c, self.path.end_ramp)
@@ -132,6 +151,17 @@ impl ScenarioConfig {
             .set_speed_filter(f.speed_filter_hz)
             .map_err(core("[fixture]"))?;
         Ok(controller)
+    }
+
+    /// The `[registration]` table, checked.
+    pub fn registration(&self) -> Result<Registration, SimError> {
+        let r = &self.registration;
+        Registration::new(
+            Vector::from(r.translation),
+            Vector::from(r.rotation),
+            r.scale,
+        )
+        .map_err(core("[registration]"))
     }
 
     fn resolve(&self, file: &FsPath) -> PathBuf {
@@ -302,6 +332,11 @@ impl ScenarioConfig {
                 frequency: check_non_negative("input.frequency", i.frequency)?,
                 phase: check_finite("input.phase", i.phase)?,
             },
+            InputKind::Pointer => HandInput::Pointer(Box::new(PointerHand::new(
+                check_within("input.stiffness", i.stiffness, 1.0, 5000.0)?,
+                0.0,
+                check_within("input.magnitude", magnitude, 0.0, MAX_HAND_FORCE_N)?,
+            ))),
             InputKind::Tangent => {
                 HandInput::tangent(magnitude, start, tracking).map_err(core("[tracking]"))?
             }

@@ -39,6 +39,8 @@ pub struct ScenarioConfig {
     pub input: InputConfig,
     /// `[initial]`.
     pub initial: InitialConfig,
+    /// `[registration]`: where the path's frame sits in the device's frame.
+    pub registration: RegistrationConfig,
     /// `[safety]`: the supervisor's limits for a real-time session; ignored by `simulate`.
     pub safety: SafetyTable,
     /// `[session]`: labels for the session's log; ignored by `simulate`.

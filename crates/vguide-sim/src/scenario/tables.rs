@@ -322,6 +322,8 @@ pub enum InputKind {
     Tangent,
     /// From a CSV of t,fx,fy,fz.
     Csv,
+    /// Led by a pointer (the trainer's mouse): a spring to a target point.
+    Pointer,
 }
 
 /// `[input]`.
@@ -345,6 +347,9 @@ pub struct InputConfig {
     pub phase: f64,
     /// CSV file (relative to the config file).
     pub file: Option<PathBuf>,
+    /// Pointer spring, N/m (the damping is set for a damping ratio of 0.7 on the device's
+    /// mass). Default 150.
+    pub stiffness: f64,
 }
 impl Default for InputConfig {
     fn default() -> Self {
@@ -357,6 +362,33 @@ impl Default for InputConfig {
             frequency: 1.0,
             phase: 0.0,
             file: None,
+            stiffness: 150.0,
+        }
+    }
+}
+
+/// `[registration]`: the path (and `[initial]`) are given in the path's own frame and
+/// mapped into the device's frame by `p_device = translation + scale · R · p_path`, with
+/// `R` the rotations about x, y and z (in that order). Speeds scale with `scale`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RegistrationConfig {
+    /// m. Default [0, 0, 0].
+    #[serde(deserialize_with = "vec3")]
+    pub translation: [f64; 3],
+    /// Degrees about x, y, z. Default [0, 0, 0].
+    #[serde(deserialize_with = "vec3")]
+    pub rotation: [f64; 3],
+    /// Default 1.
+    pub scale: f64,
+}
+
+impl Default for RegistrationConfig {
+    fn default() -> Self {
+        Self {
+            translation: [0.0; 3],
+            rotation: [0.0; 3],
+            scale: 1.0,
         }
     }
 }
