@@ -16,6 +16,9 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Make a synthetic demonstration with tremor, sensor noise and pauses.
     Synth(SynthArgs),
+    /// Record a demonstration on a device (a free fixture, the plain proxy): every tick's
+    /// position as t,x,y,z in a CSV that `demo import` reads, the session log beside it.
+    Record(crate::demo_record::Args),
 }
 
 /// Units of positions in a CSV.
@@ -127,6 +130,7 @@ pub fn run(command: &Command) -> Result<()> {
         Command::Import(a) => import(a),
         Command::Inspect(a) => inspect(a),
         Command::Synth(a) => synth(a),
+        Command::Record(a) => crate::demo_record::run(a),
     }
 }
 

@@ -3,12 +3,14 @@
 
 mod bench_loop;
 mod demo;
+mod demo_record;
 mod devices;
 mod experiment;
 mod log;
 mod progress;
 mod reproduce;
 mod run;
+mod serve;
 mod simulate;
 
 use std::process::ExitCode;
@@ -45,6 +47,9 @@ enum Command {
     /// List the device backends: vendor libraries found, devices that answer (--check: a
     /// short zero-force servo run).
     Devices(devices::Args),
+    /// The trainer: serve a page where a person trains, runs a study and records, on the
+    /// session's device (with --device sim, the mouse is the hand).
+    Serve(serve::Args),
     /// Run an experiment over a grid of gains: sweep.csv and a heat map of mean Err.
     Sweep(experiment::SweepArgs),
 }
@@ -61,6 +66,7 @@ fn main() -> ExitCode {
         Command::Experiment(args) => experiment::run(&args),
         Command::Sweep(args) => experiment::run_sweep(&args),
         Command::Devices(args) => devices::run(&args),
+        Command::Serve(args) => serve::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

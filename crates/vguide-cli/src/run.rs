@@ -22,7 +22,8 @@ pub enum DeviceArg {
 }
 
 impl DeviceArg {
-    fn backend(self) -> BackendKind {
+    /// The session backend.
+    pub fn backend(self) -> BackendKind {
         match self {
             Self::Sim => BackendKind::Sim,
             Self::Openhaptics => BackendKind::OpenHaptics,

@@ -119,6 +119,26 @@ impl Condition {
         }
     }
 
+    /// Every condition a name stands for, in [`name`](Self::name)'s spelling.
+    pub fn all() -> Vec<Condition> {
+        use FixtureKind::*;
+        [None, Passive, Active, Free, Impedance]
+            .into_iter()
+            .flat_map(|fixture| {
+                [false, true].map(|speed_guidance| Condition {
+                    fixture,
+                    speed_guidance,
+                })
+            })
+            .filter(|c| !(matches!(c.fixture, None | Free) && c.speed_guidance))
+            .collect()
+    }
+
+    /// The condition named `name` (`freehand`, `passive`, `passive+sg`, ...).
+    pub fn parse(name: &str) -> Option<Condition> {
+        Self::all().into_iter().find(|c| c.name() == name)
+    }
+
     /// What familiarisation runs: the condition with its speed information removed.
     /// Passive with guidance: `k_δ = k_v`; active with guidance: the plain proxy (no push,
     /// no speed loop); a condition without guidance is its own neutral form.

@@ -102,6 +102,8 @@ pub struct ClosedTrialLog {
 struct TrialLogs {
     queued: Mutex<Vec<TrialLog>>,
     closed: Mutex<Vec<ClosedTrialLog>>,
+    /// The latched fault's message, as logged (cleared by a reset).
+    fault: Mutex<Option<String>>,
 }
 
 impl WriterHandle {
@@ -117,6 +119,11 @@ impl WriterHandle {
         if let Ok(mut q) = self.trials.queued.lock() {
             q.push(log);
         }
+    }
+
+    /// The latched fault, as the log says it (`None` after a reset).
+    pub fn fault(&self) -> Option<String> {
+        self.trials.fault.lock().ok().and_then(|f| f.clone())
     }
 
     /// The trial logs closed since the last call.
@@ -388,6 +395,7 @@ pub fn spawn_writer(
                             sink.write(TIMING, r.t, &stats)?;
                         }
                     } else if let Some((t, body)) = event_json(&event) {
+                        note_fault(&event, &trial_logs);
                         trial_mark(&event, &trial_logs, &mut trial, true);
                         sink.write(EVENTS, t, &body)?;
                         if let Some(open) = trial.as_mut() {
@@ -459,6 +467,21 @@ impl OpenTrial {
                 ended,
             });
         }
+    }
+}
+
+/// Keeps the latest fault's message for [`WriterHandle::fault`].
+fn note_fault(event: &LogEvent, logs: &TrialLogs) {
+    let update = match event {
+        LogEvent::Fault { fault, .. } => Some(Some(fault.to_string())),
+        LogEvent::Command {
+            command: vguide_device::command::LoopCommand::ResetFault,
+            ..
+        } => Some(None),
+        _ => None,
+    };
+    if let (Some(value), Ok(mut slot)) = (update, logs.fault.lock()) {
+        *slot = value;
     }
 }
 

@@ -367,6 +367,12 @@ impl SessionHandle {
         self.send(LoopCommand::TrialEnd(trial))
     }
 
+    /// The latched fault's reason (`None` when there is none, or after a reset). It lags
+    /// the loop by the log writer's few milliseconds.
+    pub fn fault(&self) -> Option<String> {
+        self.writer.fault()
+    }
+
     /// The trial logs closed since the last call.
     pub fn closed_trial_logs(&self) -> Vec<vguide_log::ClosedTrialLog> {
         self.writer.closed_trial_logs()

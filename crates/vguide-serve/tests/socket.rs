@@ -1,0 +1,237 @@
+//! Safety at the socket: foreign origins, tokens, oversized frames, bad commands, one tab
+//! in control, and a controlling socket dropped mid-trial (force to zero at the next tick).
+
+mod common;
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::time::Duration;
+
+use common::{Client, server, session_log};
+use serde_json::json;
+use tungstenite::Message;
+
+/// A raw handshake; returns the response's status line.
+fn handshake(addr: &str, path: &str, origin: Option<&str>) -> String {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    let origin = origin.map_or(String::new(), |o| format!("Origin: {o}\r\n"));
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: Upgrade\r\nUpgrade: websocket\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n{origin}\r\n"
+    )
+    .unwrap();
+    // Everything until the server closes (a refusal) or goes quiet (an upgrade).
+    let mut out = Vec::new();
+    let mut buf = [0u8; 512];
+    while let Ok(n) = s.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        out.extend_from_slice(&buf[..n]);
+        if out.starts_with(b"HTTP/1.1 101") && out.windows(4).any(|w| w == b"\r\n\r\n") {
+            break;
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+#[test]
+fn a_foreign_origin_is_refused_and_the_own_origin_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let addr = server.addr().to_string();
+    let refused = handshake(&addr, "/ws", Some("http://evil.example"));
+    assert!(refused.starts_with("HTTP/1.1 403"), "{refused}");
+    assert!(refused.contains("not this server's"), "{refused}");
+    let own = handshake(&addr, "/ws", Some(&format!("http://{addr}")));
+    assert!(own.starts_with("HTTP/1.1 101"), "{own}");
+    server.shutdown().unwrap();
+}
+
+#[test]
+fn a_non_loopback_bind_takes_only_sockets_with_its_token() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut options = common::options(dir.path());
+    options.bind = "0.0.0.0".parse().unwrap();
+    options.token = Some("correct-horse-battery".into());
+    let server = vguide_serve::start(options.validate().unwrap()).unwrap();
+    let addr = format!("127.0.0.1:{}", server.addr().port());
+    let missing = handshake(&addr, "/ws", None);
+    assert!(
+        missing.starts_with("HTTP/1.1 403") && missing.contains("token"),
+        "{missing}"
+    );
+    let wrong = handshake(&addr, "/ws?token=correct-horse-batterz", None);
+    assert!(wrong.starts_with("HTTP/1.1 403"), "{wrong}");
+    let mut c = Client::connect_url(&format!("ws://{addr}/ws?token=correct-horse-battery"));
+    assert!(c.state()["t"].is_number());
+    assert!(
+        server.url().ends_with("?token=correct-horse-battery"),
+        "{}",
+        server.url()
+    );
+    server.shutdown().unwrap();
+}
+
+#[test]
+fn an_oversized_frame_closes_that_socket_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let mut watcher = Client::connect(&server);
+    let mut big = Client::connect(&server);
+    let frame = format!(
+        "{{\"cmd\":\"hello\",\"pad\":\"{}\"}}",
+        "x".repeat(vguide_serve::server::MAX_FRAME_BYTES + 10)
+    );
+    let _ = big.ws.send(Message::text(frame));
+    let closed = big
+        .next_of("closed", Duration::from_secs(10))
+        .expect("closed");
+    assert_eq!(closed["code"], json!(1009), "{closed}");
+    // The other socket still streams, and the session did not fault.
+    let a = watcher.state()["tick"].as_u64().unwrap();
+    std::thread::sleep(Duration::from_millis(100));
+    let s = watcher.state();
+    assert!(
+        s["tick"].as_u64().unwrap() > a && s["fault"] == json!(0.0),
+        "{s}"
+    );
+    server.shutdown().unwrap();
+}
+
+#[test]
+fn malformed_and_unknown_commands_get_errors_and_the_session_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let mut c = Client::connect(&server);
+    let before = c.state()["tick"].as_u64().unwrap();
+    c.ws.send(Message::text("{not json")).unwrap();
+    let e = c.next_of("error", Duration::from_secs(5)).unwrap();
+    assert!(e["message"].as_str().unwrap().contains("not JSON"), "{e}");
+    for (command, expected) in [
+        (json!({"cmd": "teleport"}), "unknown variant"),
+        (
+            json!({"cmd": "pointer", "x": 1e9, "y": 0, "z": 0}),
+            "x = 1000000000",
+        ),
+        (
+            json!({"cmd": "set_fixture", "kind": "magnetic"}),
+            "must be one of",
+        ),
+        (json!({"cmd": "set_gains", "k_tau": 7.0}), "k_tau"),
+    ] {
+        let r = c.call(command.clone());
+        assert_eq!(r["type"], "error", "{command} -> {r}");
+        assert!(
+            r["message"].as_str().unwrap().contains(expected),
+            "{command} -> {r}"
+        );
+    }
+    let after = c.state();
+    assert!(after["tick"].as_u64().unwrap() > before && after["fault"] == json!(0.0));
+    // The scene is what it was.
+    let hello = c.call(json!({"cmd": "hello"}));
+    assert_eq!(hello["scene"]["fixture"]["kind"], "passive");
+    server.shutdown().unwrap();
+}
+
+#[test]
+fn one_tab_controls_and_the_others_watch() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let mut first = Client::connect(&server);
+    let mut second = Client::connect(&server);
+    assert_eq!(first.call(json!({"cmd": "take_control"}))["type"], "reply");
+    let refused = second.call(json!({"cmd": "set_speed_guidance", "on": false}));
+    assert!(
+        refused["message"]
+            .as_str()
+            .unwrap()
+            .contains("another tab controls"),
+        "{refused}"
+    );
+    assert_eq!(
+        second.call(json!({"cmd": "hello"}))["type"],
+        "reply",
+        "watching is allowed"
+    );
+    assert_eq!(
+        first.call(json!({"cmd": "release_control"}))["type"],
+        "reply"
+    );
+    assert_eq!(
+        second.call(json!({"cmd": "set_speed_guidance", "on": false}))["type"],
+        "reply"
+    );
+    assert_eq!(second.state()["controller"], json!(second.you));
+    server.shutdown().unwrap();
+}
+
+#[test]
+fn a_socket_dropped_mid_trial_zeroes_force_at_the_next_tick() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let log = session_log(&server);
+    let mut c = Client::connect(&server);
+    let start = c.welcome["scene"]["points"][0].clone();
+    assert_eq!(c.call(json!({"cmd": "trial_start"}))["type"], "reply");
+    // Pull the hand 2 cm off the path's start: the fixture asks for force to bring it back.
+    let (x, y) = (start[0].as_f64().unwrap(), start[1].as_f64().unwrap());
+    assert_eq!(
+        c.call(json!({"cmd": "pointer", "x": x, "y": y + 0.02, "z": 0.0}))["type"],
+        "reply"
+    );
+    let mut pulled = false;
+    for _ in 0..200 {
+        let s = c.state();
+        let f =
+            (s["fcm_x"].as_f64().unwrap().powi(2) + s["fcm_y"].as_f64().unwrap().powi(2)).sqrt();
+        if f > 0.05 {
+            pulled = true;
+            break;
+        }
+    }
+    assert!(pulled, "the device was asked for force before the drop");
+    // Drop the TCP connection without a close frame.
+    common::stream(&mut c.ws)
+        .shutdown(std::net::Shutdown::Both)
+        .unwrap();
+    drop(c);
+    std::thread::sleep(Duration::from_millis(400));
+    server.shutdown().unwrap();
+
+    let records = vguide_log::records(&log).unwrap();
+    let t_release = release_time(&log);
+    let i = records
+        .iter()
+        .position(|r| r.t == t_release)
+        .expect("the release tick");
+    assert!(
+        records[i - 1].fcm.norm() > 0.0,
+        "force on the tick before: {:?}",
+        records[i - 1].fcm
+    );
+    assert!(
+        records[i..].iter().all(|r| r.fcm.norm() == 0.0),
+        "zero force from the release tick on"
+    );
+    // The abandoned trial is not scored: no results.
+    assert!(!dir.path().join("trials").join("results.csv").exists());
+}
+
+/// The exact time of the release command in the session log's events.
+fn release_time(log: &std::path::Path) -> f64 {
+    let bytes = std::fs::read(log).unwrap();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == vguide_log::EVENTS_TOPIC {
+            let v: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
+            if v["message"].as_str().is_some_and(|m| m.contains("Release")) {
+                return v["t"].as_f64().unwrap();
+            }
+        }
+    }
+    panic!("no release event in {}", log.display());
+}
