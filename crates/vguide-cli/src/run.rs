@@ -132,6 +132,7 @@ impl Args {
             realtime: self.realtime == OnOff::On,
             signals: true,
             force: self.force,
+            stop_on_fault: true,
         }
     }
 }

@@ -29,3 +29,32 @@ pub fn make_current_thread_realtime(priority: i32, cpu: Option<usize>) -> Vec<St
     }
     warnings
 }
+
+/// The CPU a real-time servo thread is pinned to: the last one.
+pub fn servo_cpu() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get()) - 1
+}
+
+/// Keeps the calling thread off `cpu` (it may run on any other), so that helper threads
+/// (a trainer's sockets) leave the servo thread's CPU to it. Does nothing on one CPU.
+/// Returns a warning if not permitted.
+pub fn keep_off_cpu(cpu: usize) -> Option<String> {
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cpus < 2 {
+        return None;
+    }
+    // SAFETY: plain libc calls on the current thread with a valid, zeroed set.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for other in (0..cpus).filter(|&c| c != cpu) {
+            libc::CPU_SET(other, &mut set);
+        }
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            return Some(format!(
+                "warning: keeping a helper thread off CPU {cpu} not permitted ({})",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
+    None
+}

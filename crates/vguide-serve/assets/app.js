@@ -73,15 +73,22 @@ function setScene(scene) {
   $('fixture').value = f.kind;
   $('speed-guidance').checked = f.speed_guidance;
   for (const k of ['k_tau', 'k_sv', 'k_pf', 'k_c', 'stiffness']) $(k).value = f[k];
-  const lo = Math.min(...scene.v_d), hi = Math.max(...scene.v_d);
+  const [lo, hi] = speedRange(scene);
   $('speed-lo').textContent = (lo * 1e3).toFixed(0);
   $('speed-hi').textContent = (hi * 1e3).toFixed(0);
   buildConditions(scene.conditions || []);
   views.top.fit(); views.side.fit();
 }
 
+// The colour scale's ends: the 2nd and 98th percentiles of the target speed, so the ramp
+// to zero at an open path's end does not wash out the rest.
+function speedRange(scene) {
+  const v = [...scene.v_d].sort((a, b) => a - b);
+  return [v[Math.floor(v.length * 0.02)], v[Math.floor(v.length * 0.98)]];
+}
+
 function speedColour(v, lo, hi) {
-  const u = hi > lo ? (v - lo) / (hi - lo) : 0.5;
+  const u = hi > lo ? Math.min(1, Math.max(0, (v - lo) / (hi - lo))) : 0.5;
   return `hsl(${240 - 240 * u}, 80%, 42%)`;
 }
 
@@ -113,7 +120,7 @@ class View {
     const s = state.scene;
     g.clearRect(0, 0, this.canvas.width, this.canvas.height);
     if (!s) return;
-    const lo = Math.min(...s.v_d), hi = Math.max(...s.v_d);
+    const [lo, hi] = speedRange(s);
     g.lineWidth = 4; g.lineCap = 'round';
     for (let i = 1; i < s.points.length; i++) {
       const [x0, y0] = this.toPx(s.points[i - 1]), [x1, y1] = this.toPx(s.points[i]);

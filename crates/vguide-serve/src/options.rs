@@ -149,6 +149,8 @@ impl ServeOptions {
             realtime: self.realtime,
             signals: self.signals,
             log: self.out_dir.join("session.mcap"),
+            // A fault latches at zero force and waits for the page's reset button.
+            stop_on_fault: false,
             ..SessionOptions::default()
         };
         let mut scenario = session.validate()?.scenario;

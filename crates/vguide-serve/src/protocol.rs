@@ -367,3 +367,81 @@ mod tests {
         assert_eq!(e.id, Some(RequestId::Number(12)));
     }
 }
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn json_value() -> impl Strategy<Value = Value> {
+        let leaf = prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::from),
+            any::<f64>()
+                .prop_map(|f| serde_json::Number::from_f64(f).map_or(Value::Null, Value::Number)),
+            any::<i64>().prop_map(Value::from),
+            "[a-z_+]{0,12}".prop_map(Value::from),
+        ];
+        leaf.prop_recursive(3, 24, 6, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..6).prop_map(Value::Array),
+                prop::collection::btree_map("[a-z_]{1,10}", inner, 0..6)
+                    .prop_map(|m| Value::Object(m.into_iter().collect())),
+            ]
+        })
+    }
+
+    const NAMES: [&str; 8] = [
+        "hello",
+        "pointer",
+        "set_gains",
+        "set_fixture",
+        "study_start",
+        "record_save",
+        "set_speed",
+        "trial_start",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Any text: parsed or refused with a message, never a panic.
+        #[test]
+        fn any_text_is_parsed_or_refused(text in ".{0,200}") {
+            if let Err(e) = parse(&text) {
+                prop_assert!(!e.message.is_empty());
+            }
+        }
+
+        /// Objects with a real command name and arbitrary fields: every accepted command
+        /// passes the range checks; every refusal says why.
+        #[test]
+        fn commands_with_arbitrary_fields_are_checked(
+            name in prop::sample::select(NAMES.to_vec()),
+            fields in prop::collection::btree_map(
+                prop::sample::select(vec!["x", "y", "z", "k_tau", "k_sv", "kind", "name", "value", "on", "id", "subject"]),
+                json_value(), 0..5),
+        ) {
+            let mut object: serde_json::Map<String, Value> = fields.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+            object.insert("cmd".into(), Value::from(name));
+            match parse(&Value::Object(object).to_string()) {
+                Ok((_, Command::Pointer { x, y, z })) => {
+                    prop_assert!([x, y, z].iter().all(|v| v.is_finite() && v.abs() <= MAX_POINTER_M));
+                }
+                Ok((_, Command::SetSpeed { value })) => prop_assert!((0.0..=1.0).contains(&value)),
+                Ok((_, Command::RecordSave { name })) => prop_assert!(check_name("name", &name).is_ok()),
+                Ok(_) => {}
+                Err(e) => prop_assert!(!e.message.is_empty()),
+            }
+        }
+
+        /// A valid pointer command round-trips exactly, with its id.
+        #[test]
+        fn valid_pointer_commands_round_trip(x in -1.0f64..1.0, y in -1.0f64..1.0, z in -1.0f64..1.0, id in any::<u32>()) {
+            let text = serde_json::json!({"cmd": "pointer", "id": id, "x": x, "y": y, "z": z}).to_string();
+            let (rid, c) = parse(&text).unwrap();
+            prop_assert_eq!(rid, Some(RequestId::Number(u64::from(id))));
+            prop_assert_eq!(c, Command::Pointer { x, y, z });
+        }
+    }
+}

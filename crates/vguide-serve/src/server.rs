@@ -33,7 +33,7 @@ pub const STATE_HZ: f64 = 60.0;
 /// states; it never holds up the others).
 const OUTBOX: usize = 64;
 /// How long a socket read waits before the socket's thread sends what is queued.
-const READ_SLICE: Duration = Duration::from_millis(4);
+const READ_SLICE: Duration = Duration::from_millis(16);
 
 /// Counters, for tests and the load check.
 #[derive(Debug, Default)]
@@ -49,6 +49,7 @@ pub struct Stats {
 }
 
 struct Shared {
+    realtime: bool,
     trainer: Mutex<Trainer>,
     outboxes: Mutex<HashMap<u64, SyncSender<Arc<str>>>>,
     next_id: AtomicU64,
@@ -59,6 +60,13 @@ struct Shared {
 }
 
 impl Shared {
+    /// With a real-time servo thread, the server's threads stay off its CPU.
+    fn keep_off_servo_cpu(&self) {
+        if self.realtime {
+            let _ = vguide_device::rt::keep_off_cpu(vguide_device::rt::servo_cpu());
+        }
+    }
+
     fn trainer(&self) -> MutexGuard<'_, Trainer> {
         self.trainer.lock().unwrap_or_else(|p| p.into_inner())
     }
@@ -97,8 +105,10 @@ pub fn start(config: ServeConfig) -> Result<Server, ServeError> {
         token: config.token.clone(),
     };
     let token = config.token.clone();
+    let realtime = config.session.realtime;
     let trainer = Trainer::new(config).map_err(ServeError::Option)?;
     let shared = Arc::new(Shared {
+        realtime,
         trainer: Mutex::new(trainer),
         outboxes: Mutex::new(HashMap::new()),
         next_id: AtomicU64::new(1),
@@ -201,6 +211,7 @@ pub fn run(config: ServeConfig, on_ready: impl FnOnce(&Server)) -> Result<Vec<St
 }
 
 fn accept_loop(listener: &TcpListener, shared: &Arc<Shared>) {
+    shared.keep_off_servo_cpu();
     while !shared.stop.load(Ordering::SeqCst) {
         match listener.accept() {
             Ok((stream, _)) => {
@@ -218,6 +229,7 @@ fn accept_loop(listener: &TcpListener, shared: &Arc<Shared>) {
 }
 
 fn serve_connection(mut stream: TcpStream, shared: &Arc<Shared>) {
+    shared.keep_off_servo_cpu();
     let _ = stream.set_nonblocking(false);
     let _ = stream.set_nodelay(true);
     let head = match http::peek_head(&stream) {
@@ -378,6 +390,7 @@ fn handle_text(shared: &Shared, id: u64, text: &str) -> String {
 }
 
 fn broadcast_loop(shared: &Shared) {
+    shared.keep_off_servo_cpu();
     let period = Duration::from_secs_f64(1.0 / STATE_HZ);
     let mut next = Instant::now();
     while !shared.stop.load(Ordering::SeqCst) {

@@ -235,3 +235,36 @@ fn release_time(log: &std::path::Path) -> f64 {
     }
     panic!("no release event in {}", log.display());
 }
+
+#[test]
+fn a_recorded_motion_becomes_a_guide_to_preview_save_and_train_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let mut c = Client::connect(&server);
+    let points = c.welcome["scene"]["points"].as_array().unwrap().clone();
+    let r = c.call(json!({"cmd": "record_start"}));
+    assert_eq!(r["type"], "reply", "{r}");
+    // Lead the hand along the path at about 5 cm/s.
+    for p in points.iter().step_by(5) {
+        c.send(json!({"cmd": "pointer", "x": p[0], "y": p[1], "z": p[2]}));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let r = c.call(json!({"cmd": "record_stop"}));
+    assert_eq!(r["type"], "reply", "{r}");
+    let length = r["preview"]["length"].as_f64().unwrap();
+    assert!(length > 0.1, "the preview follows the motion: {length} m");
+    let csv = std::fs::read_to_string(r["csv"].as_str().unwrap()).unwrap();
+    let rows = csv.lines().count();
+    assert!(
+        csv.starts_with("t,x,y,z\n") && rows > 1500,
+        "every tick kept: {rows} rows"
+    );
+    let r = c.call(json!({"cmd": "record_save", "name": "demo-1"}));
+    assert_eq!(r["type"], "reply", "{r}");
+    let scene = c.next_of("scene", Duration::from_secs(5)).unwrap();
+    assert_eq!(scene["profile"], "guide:demo-1");
+    // Saving again under the same name would overwrite: refused.
+    let again = c.call(json!({"cmd": "record_save", "name": "demo-1"}));
+    assert_eq!(again["type"], "error");
+    server.shutdown().unwrap();
+}

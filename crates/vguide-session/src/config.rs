@@ -52,6 +52,9 @@ pub struct SessionOptions {
     pub signals: bool,
     /// Accept a session longer than an hour.
     pub force: bool,
+    /// End the session when a fault latches (`vguide run`); otherwise the loop goes on at
+    /// zero force until a reset (the trainer's reset button).
+    pub stop_on_fault: bool,
 }
 
 /// Longest session accepted without `force`, s.
@@ -74,6 +77,7 @@ impl Default for SessionOptions {
             realtime: true,
             signals: true,
             force: false,
+            stop_on_fault: true,
         }
     }
 }
@@ -103,6 +107,8 @@ pub struct SessionConfig {
     pub realtime: bool,
     /// Install signal handlers.
     pub signals: bool,
+    /// End the session when a fault latches.
+    pub stop_on_fault: bool,
     /// Things the user should know that do not stop the session.
     pub warnings: Vec<String>,
 }
@@ -258,6 +264,7 @@ impl SessionOptions {
             log: self.log.clone(),
             realtime: self.realtime,
             signals: self.signals,
+            stop_on_fault: self.stop_on_fault,
         })
     }
 }

@@ -261,6 +261,7 @@ fn launch<D: SessionDevice>(
         rate_hz: config.rate_hz,
         ticks: config.ticks,
         blend_s: config.session.blend,
+        stop_on_fault: config.stop_on_fault,
         ..LoopConfig::default()
     };
     let mut servo = ServoLoop::new(
@@ -282,8 +283,10 @@ fn launch<D: SessionDevice>(
         .name("vguide-servo".into())
         .spawn(move || {
             let warnings = if realtime {
-                let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-                vguide_device::rt::make_current_thread_realtime(80, Some(cpus - 1))
+                vguide_device::rt::make_current_thread_realtime(
+                    80,
+                    Some(vguide_device::rt::servo_cpu()),
+                )
             } else {
                 Vec::new()
             };
