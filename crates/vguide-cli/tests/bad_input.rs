@@ -328,3 +328,37 @@ fn a_refused_experiment_leaves_no_folder_behind() {
     );
     assert!(!out.exists(), "no folder made for a refused study");
 }
+
+#[test]
+fn the_trainer_refuses_an_open_bind_without_a_token_and_a_weak_token() {
+    refused(
+        &["serve", "--bind", "0.0.0.0", "--port", "0"],
+        &["--bind 0.0.0.0", "--token"],
+    );
+    refused(
+        &["serve", "--token", "abc", "--port", "0"],
+        &["--token", "8 to 128"],
+    );
+    refused(&["serve", "--rate", "5", "--port", "0"], &["--rate", "100"]);
+}
+
+#[test]
+fn a_recording_never_overwrites_and_checks_its_duration_first() {
+    let dir = scratch_in("bad", "record");
+    let existing = dir.join("demo.csv");
+    std::fs::write(&existing, "t,x,y,z\n0,0,0,0\n").unwrap();
+    refused(
+        &["demo", "record", "--duration", "1", "--out", s(&existing)],
+        &["demo.csv", "exists"],
+    );
+    assert_eq!(
+        std::fs::read_to_string(&existing).unwrap(),
+        "t,x,y,z\n0,0,0,0\n"
+    );
+    let fresh = dir.join("fresh.csv");
+    refused(
+        &["demo", "record", "--duration", "0", "--out", s(&fresh)],
+        &["--duration", "0"],
+    );
+    assert!(!fresh.exists() && !fresh.with_extension("mcap").exists());
+}

@@ -247,3 +247,50 @@ fn a_demonstrated_pause_holds_v_d_at_zero_for_its_dwell_then_guidance_resumes() 
         "the follower did not move on after the pause"
     );
 }
+
+#[test]
+fn a_recorded_demonstration_imports_into_a_guide_of_the_motion() {
+    let dir = scratch("record");
+    let csv = dir.join("rec.csv");
+    let _ = std::fs::remove_file(&csv);
+    let _ = std::fs::remove_file(dir.join("rec.mcap"));
+    let out = vguide(&["demo", "record", "--duration", "2", "--out", s(&csv)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(text.starts_with("t,x,y,z\n"));
+    // Every tick of the 2 s session at 1 kHz, from t = 0.
+    assert!((1990..=2010).contains(&rows.len()), "{} rows", rows.len());
+    assert_eq!(rows[0][0], 0.0);
+    // It starts where the default session puts the hand, (0.05, 0, 0), and the hand's
+    // push moves it (the free fixture does not hold it on the circle).
+    assert!(
+        (rows[0][1] - 0.05).abs() < 1e-4 && rows[0][2].abs() < 1e-4,
+        "{:?}",
+        rows[0]
+    );
+    let moved = ((rows[rows.len() - 1][1] - rows[0][1]).powi(2)
+        + (rows[rows.len() - 1][2] - rows[0][2]).powi(2))
+    .sqrt();
+    assert!(moved > 0.01, "moved {moved} m");
+    let guide = dir.join("rec.json");
+    let _ = std::fs::remove_file(&guide);
+    let out = vguide(&["demo", "import", s(&csv), "--out", s(&guide)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        dir.join("rec.mcap").exists(),
+        "the session log is kept beside it"
+    );
+}
