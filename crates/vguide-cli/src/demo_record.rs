@@ -7,17 +7,14 @@ use anyhow::{Result, anyhow};
 use clap::Args as ClapArgs;
 use vguide_session::{ScenarioSource, SessionOptions};
 
-use crate::run::DeviceArg;
+use crate::run::DeviceArgs;
 
 /// Options of `vguide demo record`.
 #[derive(ClapArgs)]
 pub struct Args {
-    /// Device backend (with `sim`, the scenario's scripted hand moves it).
-    #[arg(long, value_enum, default_value = "sim")]
-    pub device: DeviceArg,
-    /// The vendor library for --device openhaptics / forcedimension.
-    #[arg(long, value_name = "FILE.so")]
-    pub lib: Option<PathBuf>,
+    /// The device (with `sim`, the scenario's scripted hand moves it).
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// A scenario file (its [safety] table and, on `sim`, its hand input are used).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
@@ -34,8 +31,8 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let options = SessionOptions {
-        backend: args.device.backend(),
-        lib: args.lib.clone(),
+        backend: args.device.device.backend(),
+        lib: args.device.lib.clone(),
         scenario: args
             .config
             .clone()

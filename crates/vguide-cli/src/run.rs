@@ -32,6 +32,18 @@ impl DeviceArg {
     }
 }
 
+/// The device and its vendor library, as `serve` and `demo record` take them.
+#[derive(ClapArgs)]
+pub struct DeviceArgs {
+    /// Device backend (with `sim`, the built-in simulated device).
+    #[arg(long, value_enum, default_value = "sim")]
+    pub device: DeviceArg,
+    /// The vendor library for --device openhaptics / forcedimension (else
+    /// VGUIDE_OPENHAPTICS_LIB / VGUIDE_FORCEDIMENSION_LIB, then the loader path).
+    #[arg(long, value_name = "FILE.so")]
+    pub lib: Option<PathBuf>,
+}
+
 /// Fixtures selectable on the command line.
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
 pub enum FixtureArg {

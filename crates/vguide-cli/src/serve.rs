@@ -7,17 +7,14 @@ use anyhow::Result;
 use clap::Args as ClapArgs;
 use vguide_serve::ServeOptions;
 
-use crate::run::{DeviceArg, OnOff};
+use crate::run::{DeviceArgs, OnOff};
 
 /// Options of `vguide serve`.
 #[derive(ClapArgs)]
 pub struct Args {
-    /// Device backend (with `sim`, the mouse is the hand).
-    #[arg(long, value_enum, default_value = "sim")]
-    pub device: DeviceArg,
-    /// The vendor library for --device openhaptics / forcedimension.
-    #[arg(long, value_name = "FILE.so")]
-    pub lib: Option<PathBuf>,
+    /// The device (with `sim`, the mouse is the hand).
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// A scenario file (path, speed profile, fixture, [registration], [safety]).
     #[arg(long, value_name = "FILE.toml", conflicts_with = "guide")]
     pub config: Option<PathBuf>,
@@ -47,8 +44,8 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let options = ServeOptions {
-        backend: args.device.backend(),
-        lib: args.lib.clone(),
+        backend: args.device.device.backend(),
+        lib: args.device.lib.clone(),
         config: args.config.clone(),
         guide: args.guide.clone(),
         bind: args.bind,

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::io::ErrorKind;
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -29,9 +29,17 @@ pub const MAX_FRAME_BYTES: usize = 4 << 20;
 pub const MAX_SOCKETS: usize = 32;
 /// State frames per second.
 pub const STATE_HZ: f64 = 60.0;
-/// Frames queued for a socket before state frames are dropped for it (a slow tab skips
-/// states; it never holds up the others).
-const OUTBOX: usize = 64;
+/// Messages (scenes, results, errors) queued for a socket; a socket that falls this far
+/// behind is closed. State frames are not queued: each socket sends the newest one it has
+/// not sent, so a slow tab skips states and never shows old ones.
+const OUTBOX: usize = 256;
+
+/// What the broadcaster leaves for one socket.
+struct Outbox {
+    messages: SyncSender<Arc<str>>,
+    latest_state: Mutex<Option<Arc<str>>>,
+    stuck: AtomicBool,
+}
 /// How long a socket read waits before the socket's thread sends what is queued.
 const READ_SLICE: Duration = Duration::from_millis(16);
 
@@ -42,16 +50,16 @@ pub struct Stats {
     pub commands: AtomicU64,
     /// Replies (success or error) sent.
     pub replies: AtomicU64,
-    /// State frames dropped because a socket's outbox was full.
-    pub dropped_states: AtomicU64,
-    /// State frames queued.
+    /// State frames a socket skipped because a newer one came before it was sent.
+    pub skipped_states: AtomicU64,
+    /// State frames sent.
     pub states: AtomicU64,
 }
 
 struct Shared {
     realtime: bool,
     trainer: Mutex<Trainer>,
-    outboxes: Mutex<HashMap<u64, SyncSender<Arc<str>>>>,
+    outboxes: Mutex<HashMap<u64, Arc<Outbox>>>,
     next_id: AtomicU64,
     access: Access,
     stop: AtomicBool,
@@ -70,7 +78,7 @@ impl Shared {
     fn trainer(&self) -> MutexGuard<'_, Trainer> {
         self.trainer.lock().unwrap_or_else(|p| p.into_inner())
     }
-    fn outboxes(&self) -> MutexGuard<'_, HashMap<u64, SyncSender<Arc<str>>>> {
+    fn outboxes(&self) -> MutexGuard<'_, HashMap<u64, Arc<Outbox>>> {
         self.outboxes.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
@@ -309,15 +317,25 @@ fn serve_socket(stream: TcpStream, shared: &Arc<Shared>) {
         let t = shared.trainer();
         json!({"type": "welcome", "you": id, "scene": t.scene(), "controller": t.controller()})
     };
-    shared.outboxes().insert(id, tx);
+    let outbox = Arc::new(Outbox {
+        messages: tx,
+        latest_state: Mutex::new(None),
+        stuck: AtomicBool::new(false),
+    });
+    shared.outboxes().insert(id, outbox.clone());
     let _ = ws.send(Message::text(hello.to_string()));
-    socket_loop(&mut ws, id, &rx, shared);
+    socket_loop(&mut ws, id, (&rx, &outbox), shared);
     shared.outboxes().remove(&id);
     shared.trainer().disconnected(id);
 }
 
 /// Reads commands and writes queued frames until the socket closes or fails.
-fn socket_loop(ws: &mut WebSocket<TcpStream>, id: u64, rx: &Receiver<Arc<str>>, shared: &Shared) {
+fn socket_loop(
+    ws: &mut WebSocket<TcpStream>,
+    id: u64,
+    (rx, outbox): (&Receiver<Arc<str>>, &Outbox),
+    shared: &Shared,
+) {
     loop {
         match ws.read() {
             Ok(Message::Text(text)) => {
@@ -352,12 +370,24 @@ fn socket_loop(ws: &mut WebSocket<TcpStream>, id: u64, rx: &Receiver<Arc<str>>, 
             let _ = ws.flush();
             return;
         }
+        if outbox.stuck.load(Ordering::SeqCst) {
+            let _ = ws.close(Some(CloseFrame {
+                code: CloseCode::Policy,
+                reason: format!("{OUTBOX} messages behind: reconnect").into(),
+            }));
+            let _ = ws.flush();
+            return;
+        }
         let mut wrote = false;
-        while let Ok(frame) = rx.try_recv() {
+        let state = outbox.latest_state.lock().ok().and_then(|mut s| s.take());
+        for frame in std::iter::from_fn(|| rx.try_recv().ok()).chain(state.clone()) {
             if ws.write(Message::text(frame.to_string())).is_err() {
                 return;
             }
             wrote = true;
+        }
+        if state.is_some() {
+            shared.stats.states.fetch_add(1, Ordering::Relaxed);
         }
         if wrote && ws.flush().is_err() {
             return;
@@ -425,16 +455,17 @@ fn broadcast_loop(shared: &Shared) {
 
 fn send_all(shared: &Shared, frames: &[(Arc<str>, bool)]) {
     let outboxes = shared.outboxes();
-    for tx in outboxes.values() {
+    for outbox in outboxes.values() {
         for (frame, important) in frames {
-            match tx.try_send(frame.clone()) {
-                Ok(()) if !important => {
-                    shared.stats.states.fetch_add(1, Ordering::Relaxed);
+            if *important {
+                // A socket this far behind is stuck: its thread closes it.
+                if outbox.messages.try_send(frame.clone()).is_err() {
+                    outbox.stuck.store(true, Ordering::SeqCst);
                 }
-                Err(TrySendError::Full(_)) if !important => {
-                    shared.stats.dropped_states.fetch_add(1, Ordering::Relaxed);
+            } else if let Ok(mut slot) = outbox.latest_state.lock() {
+                if slot.replace(frame.clone()).is_some() {
+                    shared.stats.skipped_states.fetch_add(1, Ordering::Relaxed);
                 }
-                _ => {}
             }
         }
     }

@@ -261,10 +261,62 @@ fn a_recorded_motion_becomes_a_guide_to_preview_save_and_train_on() {
     );
     let r = c.call(json!({"cmd": "record_save", "name": "demo-1"}));
     assert_eq!(r["type"], "reply", "{r}");
-    let scene = c.next_of("scene", Duration::from_secs(5)).unwrap();
-    assert_eq!(scene["profile"], "guide:demo-1");
+    // The restart's scene (the fixture's restore sent one before it).
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let mut profile = serde_json::Value::Null;
+    while profile != "guide:demo-1" && std::time::Instant::now() < deadline {
+        if let Some(scene) = c.next_of("scene", Duration::from_secs(1)) {
+            profile = scene["profile"].clone();
+        }
+    }
+    assert_eq!(profile, "guide:demo-1");
     // Saving again under the same name would overwrite: refused.
     let again = c.call(json!({"cmd": "record_save", "name": "demo-1"}));
     assert_eq!(again["type"], "error");
+    server.shutdown().unwrap();
+}
+
+#[test]
+fn place_here_puts_the_path_start_at_the_hand_and_refuses_a_path_outside_the_workspace() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let mut c = Client::connect(&server);
+    // Lead the hand 3 cm up in y from the path's start and let it settle there.
+    let start = c.welcome["scene"]["points"][0].clone();
+    let (x, y) = (
+        start[0].as_f64().unwrap(),
+        start[1].as_f64().unwrap() + 0.03,
+    );
+    c.call(json!({"cmd": "set_fixture", "kind": "none"}));
+    c.call(json!({"cmd": "pointer", "x": x, "y": y, "z": 0.0}));
+    std::thread::sleep(Duration::from_millis(1500));
+    let s = c.fresh_state();
+    let hand = [
+        s["xm_x"].as_f64().unwrap(),
+        s["xm_y"].as_f64().unwrap(),
+        s["xm_z"].as_f64().unwrap(),
+    ];
+    let r = c.call(json!({"cmd": "place_here"}));
+    assert_eq!(r["type"], "reply", "{r}");
+    let scene = c.next_of("scene", Duration::from_secs(5)).unwrap();
+    let first = &scene["points"][0];
+    for k in 0..3 {
+        assert!(
+            (first[k].as_f64().unwrap() - hand[k]).abs() < 1e-5,
+            "{first} vs {hand:?}"
+        );
+    }
+    // Now lead the hand near the workspace's edge (0.2 m): the 10 cm wide arc would leave it.
+    c.call(json!({"cmd": "pointer", "x": 0.19, "y": 0.19, "z": 0.0}));
+    std::thread::sleep(Duration::from_millis(1500));
+    let r = c.call(json!({"cmd": "place_here"}));
+    assert_eq!(r["type"], "error", "{r}");
+    assert!(
+        r["message"]
+            .as_str()
+            .unwrap()
+            .contains("leaves the device's workspace"),
+        "{r}"
+    );
     server.shutdown().unwrap();
 }

@@ -123,6 +123,15 @@ impl Client {
         panic!("no reply to {id}");
     }
 
+    /// A state frame from now: what was buffered while the test slept is read off first.
+    pub fn fresh_state(&mut self) -> Value {
+        let until = Instant::now() + Duration::from_millis(300);
+        while Instant::now() < until {
+            let _ = self.next(Duration::from_millis(20));
+        }
+        self.state()
+    }
+
     pub fn state(&mut self) -> Value {
         self.next_of("state", Duration::from_secs(5))
             .expect("a state frame")
