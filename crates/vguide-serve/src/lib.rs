@@ -28,6 +28,7 @@ pub mod protocol;
 pub mod recording;
 pub mod scene;
 pub mod server;
+pub mod socket;
 pub mod study;
 pub mod trainer;
 

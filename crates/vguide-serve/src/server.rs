@@ -5,22 +5,20 @@ use std::collections::HashMap;
 use std::io::ErrorKind;
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
+use tungstenite::Message;
 use tungstenite::protocol::WebSocketConfig;
-use tungstenite::protocol::frame::CloseFrame;
-use tungstenite::protocol::frame::coding::CloseCode;
-use tungstenite::{Message, WebSocket};
 
 use crate::access::Access;
 use crate::error::ServeError;
 use crate::http::{self, HeadError};
 use crate::options::ServeConfig;
 use crate::protocol;
+use crate::socket::{self, Outbox};
 use crate::trainer::Trainer;
 
 /// Largest frame or message a socket may send, bytes (a guide of about 40 000 points).
@@ -29,20 +27,6 @@ pub const MAX_FRAME_BYTES: usize = 4 << 20;
 pub const MAX_SOCKETS: usize = 32;
 /// State frames per second.
 pub const STATE_HZ: f64 = 60.0;
-/// Messages (scenes, results, errors) queued for a socket; a socket that falls this far
-/// behind is closed. State frames are not queued: each socket sends the newest one it has
-/// not sent, so a slow tab skips states and never shows old ones.
-const OUTBOX: usize = 256;
-
-/// What the broadcaster leaves for one socket.
-struct Outbox {
-    messages: SyncSender<Arc<str>>,
-    latest_state: Mutex<Option<Arc<str>>>,
-    stuck: AtomicBool,
-}
-/// How long a socket read waits before the socket's thread sends what is queued.
-const READ_SLICE: Duration = Duration::from_millis(16);
-
 /// Counters, for tests and the load check.
 #[derive(Debug, Default)]
 pub struct Stats {
@@ -52,7 +36,7 @@ pub struct Stats {
     pub replies: AtomicU64,
     /// State frames a socket skipped because a newer one came before it was sent.
     pub skipped_states: AtomicU64,
-    /// State frames sent.
+    /// State frames left for sockets.
     pub states: AtomicU64,
 }
 
@@ -309,89 +293,38 @@ fn serve_socket(stream: TcpStream, shared: &Arc<Shared>) {
     let Ok(mut ws) = tungstenite::accept_with_config(stream, Some(socket_config())) else {
         return;
     };
-    let _ = ws.get_mut().set_read_timeout(Some(READ_SLICE));
-    let _ = ws.get_mut().set_write_timeout(Some(Duration::from_secs(2)));
+    let Ok((outbox, rx, woken)) = Outbox::new() else {
+        return;
+    };
     let id = shared.next_id.fetch_add(1, Ordering::SeqCst);
-    let (tx, rx) = sync_channel::<Arc<str>>(OUTBOX);
     let hello = {
         let t = shared.trainer();
         json!({"type": "welcome", "you": id, "scene": t.scene(), "controller": t.controller()})
     };
-    let outbox = Arc::new(Outbox {
-        messages: tx,
-        latest_state: Mutex::new(None),
-        stuck: AtomicBool::new(false),
-    });
     shared.outboxes().insert(id, outbox.clone());
-    let _ = ws.send(Message::text(hello.to_string()));
-    socket_loop(&mut ws, id, (&rx, &outbox), shared);
+    if ws.send(Message::text(hello.to_string())).is_ok() {
+        let handler = Connection { shared, id };
+        socket::run(&mut ws, (&outbox, &rx, &woken), &handler, MAX_FRAME_BYTES);
+    }
     shared.outboxes().remove(&id);
     shared.trainer().disconnected(id);
 }
 
-/// Reads commands and writes queued frames until the socket closes or fails.
-fn socket_loop(
-    ws: &mut WebSocket<TcpStream>,
+/// One socket's view of the server.
+struct Connection<'a> {
+    shared: &'a Shared,
     id: u64,
-    (rx, outbox): (&Receiver<Arc<str>>, &Outbox),
-    shared: &Shared,
-) {
-    loop {
-        match ws.read() {
-            Ok(Message::Text(text)) => {
-                let reply = handle_text(shared, id, text.as_str());
-                if ws.send(Message::text(reply)).is_err() {
-                    return;
-                }
-                shared.stats.replies.fetch_add(1, Ordering::Relaxed);
-            }
-            Ok(Message::Binary(_)) => {
-                let e = json!({"type": "error", "id": null, "message": "binary frames are not commands: send JSON text (docs/serve.md)"});
-                if ws.send(Message::text(e.to_string())).is_err() {
-                    return;
-                }
-            }
-            Ok(Message::Close(_)) => return,
-            Ok(_) => {}
-            Err(tungstenite::Error::Io(e))
-                if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
-            Err(tungstenite::Error::Capacity(e)) => {
-                let _ = ws.close(Some(CloseFrame {
-                    code: CloseCode::Size,
-                    reason: format!("{e}; frames are limited to {MAX_FRAME_BYTES} bytes").into(),
-                }));
-                let _ = ws.flush();
-                return;
-            }
-            Err(_) => return,
-        }
-        if shared.stop.load(Ordering::SeqCst) {
-            let _ = ws.close(None);
-            let _ = ws.flush();
-            return;
-        }
-        if outbox.stuck.load(Ordering::SeqCst) {
-            let _ = ws.close(Some(CloseFrame {
-                code: CloseCode::Policy,
-                reason: format!("{OUTBOX} messages behind: reconnect").into(),
-            }));
-            let _ = ws.flush();
-            return;
-        }
-        let mut wrote = false;
-        let state = outbox.latest_state.lock().ok().and_then(|mut s| s.take());
-        for frame in std::iter::from_fn(|| rx.try_recv().ok()).chain(state.clone()) {
-            if ws.write(Message::text(frame.to_string())).is_err() {
-                return;
-            }
-            wrote = true;
-        }
-        if state.is_some() {
-            shared.stats.states.fetch_add(1, Ordering::Relaxed);
-        }
-        if wrote && ws.flush().is_err() {
-            return;
-        }
+}
+
+impl socket::Handler for Connection<'_> {
+    fn command(&self, text: &str) -> String {
+        let reply = handle_text(self.shared, self.id, text);
+        self.shared.stats.replies.fetch_add(1, Ordering::Relaxed);
+        reply
+    }
+
+    fn stopping(&self) -> bool {
+        self.shared.stop.load(Ordering::SeqCst)
     }
 }
 
@@ -458,12 +391,10 @@ fn send_all(shared: &Shared, frames: &[(Arc<str>, bool)]) {
     for outbox in outboxes.values() {
         for (frame, important) in frames {
             if *important {
-                // A socket this far behind is stuck: its thread closes it.
-                if outbox.messages.try_send(frame.clone()).is_err() {
-                    outbox.stuck.store(true, Ordering::SeqCst);
-                }
-            } else if let Ok(mut slot) = outbox.latest_state.lock() {
-                if slot.replace(frame.clone()).is_some() {
+                outbox.message(frame.clone());
+            } else {
+                shared.stats.states.fetch_add(1, Ordering::Relaxed);
+                if outbox.state(frame.clone()) {
                     shared.stats.skipped_states.fetch_add(1, Ordering::Relaxed);
                 }
             }
