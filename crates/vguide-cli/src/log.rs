@@ -49,6 +49,11 @@ fn print_summary(file: &std::path::Path, s: &vguide_log::LogSummary) {
             }
         );
     }
+    if label("unsafe_limits").as_deref() == Some("true") {
+        println!(
+            "limits    UNSAFE: run with --unsafe-limits (max_force above the device's rating)"
+        );
+    }
     println!("duration  {:.3} s", s.duration_s);
     println!(
         "rate      {:.2} Hz ({} state messages)",

@@ -122,6 +122,11 @@ pub struct Args {
     /// Accept a session longer than an hour (its log grows by about 1.4 GB an hour).
     #[arg(long)]
     pub force: bool,
+    /// Let `[safety] max_force` apply above the device's force rating (and lift the
+    /// continuous rating's cap). Logged in the session's metadata. For rigs whose limits
+    /// are known better than the vendor's rating; the physical bounds still hold.
+    #[arg(long)]
+    pub unsafe_limits: bool,
 }
 
 impl Args {
@@ -145,6 +150,7 @@ impl Args {
             signals: true,
             force: self.force,
             stop_on_fault: true,
+            unsafe_limits: self.unsafe_limits,
         }
     }
 }

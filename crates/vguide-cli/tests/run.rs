@@ -1,6 +1,8 @@
 //! `vguide run` on the simulated device as a user runs it: rate, statistics, a log that the
 //! `mcap` Python package reads, SIGINT and SIGKILL.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
@@ -376,4 +378,84 @@ fn bad_run_options_are_rejected() {
         err.contains("watchdog_ms") && err.contains("two ticks"),
         "{err}"
     );
+}
+
+#[test]
+fn unsafe_limits_raise_the_force_limit_above_the_rating_only_when_asked_and_are_logged() {
+    let dir = common::scratch_in("run", "unsafe");
+    let config = dir.join("limits.toml");
+    std::fs::write(
+        &config,
+        "[device]\nmax_force = 3.3\n[safety]\nmax_force = 6\n",
+    )
+    .unwrap();
+    let limit_in = |log: &std::path::Path| -> (f64, String) {
+        let config = vguide_log::read_config(log).unwrap().unwrap();
+        let meta = vguide_log::read_metadata(log).unwrap();
+        (
+            config["force_limit_n"].as_f64().unwrap(),
+            meta["unsafe_limits"].clone(),
+        )
+    };
+    let capped = dir.join("capped.mcap");
+    let out = common::vguide(&[
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "-q",
+        "--log",
+        capped.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let said = |o: &std::process::Output| {
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        )
+    };
+    assert!(
+        said(&out).contains("3.3 N applies (--unsafe-limits raises it)"),
+        "{}",
+        said(&out)
+    );
+    assert_eq!(limit_in(&capped), (3.3, "false".to_string()));
+    let raised = dir.join("raised.mcap");
+    let out = common::vguide(&[
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "-q",
+        "--log",
+        raised.to_str().unwrap(),
+        "--unsafe-limits",
+    ]);
+    assert!(out.status.success());
+    assert!(
+        said(&out).contains("warning: --unsafe-limits"),
+        "{}",
+        said(&out)
+    );
+    assert_eq!(limit_in(&raised), (6.0, "true".to_string()));
+    let summary = common::vguide(&["log", "summary", raised.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&summary.stdout).contains("UNSAFE"));
+    // The physical bound still holds with the flag.
+    std::fs::write(&config, "[safety]\nmax_force = 80\n").unwrap();
+    let out = common::vguide(&[
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "0.2",
+        "-q",
+        "--log",
+        dir.join("x.mcap").to_str().unwrap(),
+        "--unsafe-limits",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("safety.max_force = 80"));
 }

@@ -200,6 +200,16 @@ impl Supervisor {
         self
     }
 
+    /// `--unsafe-limits`: the configured `max_force` applies even above the device's
+    /// nominal rating, and the continuous rating no longer caps the running mean. The
+    /// physical bounds of [`SafetyConfig::validate`] still hold; every other check stays.
+    /// Call after [`with_device_limits`](Self::with_device_limits).
+    pub fn above_device_ratings(mut self) -> Self {
+        self.force_limit_n = self.config.max_force_n;
+        self.continuous_limit_n = f64::INFINITY;
+        self
+    }
+
     /// The continuous force rating in force, N (infinite when none was given).
     pub fn continuous_limit(&self) -> f64 {
         self.continuous_limit_n

@@ -55,6 +55,9 @@ pub struct SessionOptions {
     /// End the session when a fault latches (`vguide run`); otherwise the loop goes on at
     /// zero force until a reset (the trainer's reset button).
     pub stop_on_fault: bool,
+    /// `--unsafe-limits`: `[safety] max_force` applies even above the device's rating
+    /// (logged in the session's metadata and events).
+    pub unsafe_limits: bool,
 }
 
 /// Longest session accepted without `force`, s.
@@ -78,6 +81,7 @@ impl Default for SessionOptions {
             signals: true,
             force: false,
             stop_on_fault: true,
+            unsafe_limits: false,
         }
     }
 }
@@ -109,6 +113,8 @@ pub struct SessionConfig {
     pub signals: bool,
     /// End the session when a fault latches.
     pub stop_on_fault: bool,
+    /// The configured force limit applies above the device's ratings.
+    pub unsafe_limits: bool,
     /// Things the user should know that do not stop the session.
     pub warnings: Vec<String>,
 }
@@ -265,6 +271,7 @@ impl SessionOptions {
             realtime: self.realtime,
             signals: self.signals,
             stop_on_fault: self.stop_on_fault,
+            unsafe_limits: self.unsafe_limits,
         })
     }
 }

@@ -161,6 +161,24 @@ fn build_controller(
         })
 }
 
+/// What the user should know when `[safety] max_force` is above the device's rating: it is
+/// capped, or with `--unsafe-limits` it is not.
+fn rating_note(config: &SessionConfig, rating_n: f64) -> Option<String> {
+    let asked = config.safety.max_force_n;
+    if !(rating_n.is_finite() && rating_n > 0.0 && asked > rating_n) {
+        return None;
+    }
+    Some(if config.unsafe_limits {
+        format!(
+            "warning: --unsafe-limits: safety.max_force = {asked} N applies above the device's rating of {rating_n} N, and its continuous rating no longer caps the mean force (logged as unsafe_limits in the session's metadata)"
+        )
+    } else {
+        format!(
+            "note: safety.max_force = {asked} N is above the device's rating; {rating_n} N applies (--unsafe-limits raises it)"
+        )
+    })
+}
+
 /// Starts a session on the configured backend and returns its handle at once.
 pub fn start(config: SessionConfig) -> Result<SessionHandle, SessionError> {
     match config.backend {
@@ -206,6 +224,7 @@ fn log_header<D: HapticDevice>(
         "session": serde_json::to_value(s).unwrap_or_default(),
         "path": { "length": length, "closed": closed },
         "force_limit_n": supervisor.force_limit(),
+        "unsafe_limits": config.unsafe_limits,
         "capabilities": {
             "model": caps.model,
             "nominal_max_force_n": caps.nominal_max_force_n,
@@ -222,6 +241,7 @@ fn log_header<D: HapticDevice>(
         ("condition", s.condition.clone()),
         ("trial", s.trial.map_or(String::new(), |t| t.to_string())),
         ("path_length_m", length.to_string()),
+        ("unsafe_limits", config.unsafe_limits.to_string()),
         ("path_closed", closed.to_string()),
     ]
     .into_iter()
@@ -238,12 +258,19 @@ fn launch<D: SessionDevice>(
     config: SessionConfig,
 ) -> Result<SessionHandle, SessionError> {
     let caps = parts.device.capabilities();
-    let supervisor = Supervisor::new(config.safety, config.rate_hz, caps.nominal_max_force_n)
+    let mut supervisor = Supervisor::new(config.safety, config.rate_hz, caps.nominal_max_force_n)
         .map_err(|source| SessionError::Safety {
             origin: config.origin.clone(),
             source,
         })?
         .with_device_limits(caps.continuous_max_force_n, caps.workspace);
+    let mut parts = parts;
+    parts
+        .notes
+        .extend(rating_note(&config, caps.nominal_max_force_n));
+    if config.unsafe_limits {
+        supervisor = supervisor.above_device_ratings();
+    }
     if let Some(dir) = config.log.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| SessionError::Io {
             what: format!("creating {}", dir.display()),
