@@ -320,3 +320,41 @@ fn place_here_puts_the_path_start_at_the_hand_and_refuses_a_path_outside_the_wor
     );
     server.shutdown().unwrap();
 }
+
+#[test]
+fn a_fault_latches_at_zero_force_says_why_and_clears_with_reset() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = server(dir.path());
+    let mut c = Client::connect(&server);
+    // Fling the hand 20 cm: at the spring's 5 N it passes 1 m/s (the default max_velocity)
+    // within milliseconds, and settles inside the workspace.
+    c.call(json!({"cmd": "pointer", "x": -0.15, "y": -0.05, "z": 0.0}));
+    let deadline = std::time::Instant::now() + Duration::from_secs(5);
+    let mut faulted = json!(null);
+    while std::time::Instant::now() < deadline {
+        let s = c.state();
+        if s["fault"] == json!(1.0) && s["fault_reason"].is_string() {
+            faulted = s;
+            break;
+        }
+    }
+    assert!(
+        faulted["fault_reason"]
+            .as_str()
+            .unwrap_or("")
+            .contains("velocity"),
+        "{faulted}"
+    );
+    assert_eq!(faulted["fcm_x"], json!(0.0));
+    // The session went on at zero force (the trainer does not stop on a fault).
+    std::thread::sleep(Duration::from_millis(1000));
+    c.call(json!({"cmd": "pointer_release"}));
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(c.call(json!({"cmd": "reset_fault"}))["type"], "reply");
+    let cleared = (0..200)
+        .map(|_| c.state())
+        .find(|s| s["fault"] == json!(0.0));
+    let cleared = cleared.expect("the fault clears after the reset");
+    assert!(cleared["fault_reason"].is_null(), "{cleared}");
+    server.shutdown().unwrap();
+}
