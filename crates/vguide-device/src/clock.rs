@@ -130,4 +130,39 @@ mod tests {
         c.sleep_until(Duration::from_millis(12));
         assert_eq!(c.now(), Duration::from_millis(12));
     }
+
+    /// CPU time of the calling thread.
+    fn thread_cpu() -> Duration {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid out-pointer.
+        unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+    }
+
+    #[test]
+    fn the_monotonic_clock_sleeps_in_the_kernel_and_spins_only_its_spin() {
+        // Not a deadline test: it checks where the time goes. A wait of 60 ms with a 1 ms
+        // spin sleeps in the kernel for 59 ms, so the thread uses far less CPU than the
+        // wait; a clock that spun the whole way (a zeroed or wrong timespec) would use it
+        // all.
+        let clock = MonotonicClock {
+            spin: Duration::from_millis(1),
+        };
+        let wait = Duration::from_millis(60);
+        let cpu0 = thread_cpu();
+        let deadline = clock.now() + wait;
+        clock.sleep_until(deadline);
+        let cpu = thread_cpu() - cpu0;
+        assert!(clock.now() >= deadline);
+        assert!(cpu < wait / 3, "{cpu:?} of CPU for a {wait:?} wait: it spun");
+    }
+
+    #[test]
+    fn the_timespec_carries_seconds_and_nanoseconds() {
+        let ts = timespec(Duration::new(7, 123_456_789));
+        assert_eq!((ts.tv_sec, ts.tv_nsec), (7, 123_456_789));
+    }
 }

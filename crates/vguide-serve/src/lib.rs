@@ -8,7 +8,8 @@
 //!
 //! - [`options`]: [`ServeOptions`] checked into a [`ServeConfig`];
 //! - [`server`]: one port for the page (its assets are embedded) and its WebSockets; the
-//!   state at 60 Hz to every socket, commands back from the one in control;
+//!   state at 60 Hz to every socket, commands back from the one in control; [`socket`]:
+//!   one socket's thread, asleep in `poll(2)` until a command or a state arrives;
 //! - [`access`]: the handshake checks (own origin, token);
 //! - [`protocol`]: the commands, parsed and checked (docs/serve.md);
 //! - [`trainer`]: the session, control, trials, study and recording;
