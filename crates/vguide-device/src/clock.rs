@@ -157,7 +157,10 @@ mod tests {
         clock.sleep_until(deadline);
         let cpu = thread_cpu() - cpu0;
         assert!(clock.now() >= deadline);
-        assert!(cpu < wait / 3, "{cpu:?} of CPU for a {wait:?} wait: it spun");
+        assert!(
+            cpu < wait / 3,
+            "{cpu:?} of CPU for a {wait:?} wait: it spun"
+        );
     }
 
     #[test]

@@ -157,5 +157,38 @@ mod tests {
             "HD_EXCEEDED_MAX_VELOCITY (0x0203, internal 7)"
         );
         assert_eq!(DeviceError::code(&e), "HD_EXCEEDED_MAX_VELOCITY");
+        assert_eq!(DeviceError::kind(&e), ErrorKind::Recoverable);
+        let fatal = HdError {
+            code: 0x0302,
+            internal: 0,
+        };
+        assert_eq!(DeviceError::kind(&fatal), ErrorKind::Fatal);
+    }
+
+    #[test]
+    fn an_error_info_becomes_an_error_with_both_codes() {
+        let e = HdError::from_info(HdErrorInfo {
+            error_code: 0x0304,
+            internal_error_code: -42,
+            h_hd: 3,
+        });
+        assert_eq!(
+            e,
+            HdError {
+                code: 0x0304,
+                internal: -42
+            }
+        );
+        assert_eq!(e.to_string(), "HD_TIMER_ERROR (0x0304, internal -42)");
+    }
+
+    #[test]
+    fn the_class_ranges_end_where_the_header_does() {
+        // Codes next to the ranges' ends belong to no class.
+        for code in [
+            0x01FF, 0x0205, 0x0305, 0x03FF, 0x0403, 0x0502, 0x0601, 0xFFFF,
+        ] {
+            assert_eq!(error_kind(code), ErrorKind::Other, "{code:#06x}");
+        }
     }
 }
