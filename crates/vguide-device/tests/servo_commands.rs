@@ -215,3 +215,74 @@ fn stalls_are_counted_as_overruns_late_wakeups_and_skipped_deadlines() {
     );
     assert!((report.achieved_rate_hz - 99.0 / 0.248).abs() < 1e-6);
 }
+
+fn run_with(stalls: Vec<(u64, Duration)>, ticks: u64) -> vguide_device::servo::LoopReport {
+    let (mut s, clock) = servo(None);
+    s.device.stalls = stalls;
+    let config = LoopConfig {
+        ticks: Some(ticks),
+        stop_on_fault: false,
+        ..LoopConfig::default()
+    };
+    ServoLoop::new(
+        s.device,
+        vguide_testkit::ControllerBuilder::line_x(1.0).build(),
+        Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap(),
+        clock,
+        config,
+    )
+    .run()
+}
+
+#[test]
+fn the_record_carries_the_period_and_compute_time_in_microseconds() {
+    let (mut s, clock) = servo(None);
+    // The third read takes 7 us.
+    s.device.stalls = vec![(3, Duration::from_micros(7))];
+    let first = s.tick();
+    assert!(first.period_us.is_nan(), "no period before the first tick");
+    clock.advance(Duration::from_micros(1200));
+    let second = s.tick();
+    assert_eq!(second.period_us, 1200.0);
+    assert_eq!(second.compute_us, 0.0);
+    clock.advance(Duration::from_micros(1000));
+    let third = s.tick();
+    assert_eq!(third.compute_us, 7.0);
+}
+
+#[test]
+fn exact_periods_have_zero_period_error_and_the_first_tick_is_not_a_period() {
+    let report = run_with(Vec::new(), 6);
+    // The histograms resolve 1 us.
+    assert!((report.period.p50_us - 1000.0).abs() <= 1.0);
+    assert!(
+        (report.period.max_us - 1000.0).abs() <= 1.0,
+        "the first tick's zero is no period: {:?}",
+        report.period
+    );
+    assert!(
+        report.period_error.max_us < 1.0,
+        "{:?}",
+        report.period_error
+    );
+}
+
+#[test]
+fn a_tick_of_exactly_one_period_is_no_overrun_and_waking_one_period_late_is_not_late() {
+    // Read 3 takes exactly the period; read 6 takes two, so the next wake-up comes exactly
+    // one period after its deadline. Both sit on the boundaries: neither counts.
+    let report = run_with(
+        vec![(3, Duration::from_millis(1)), (6, Duration::from_millis(2))],
+        10,
+    );
+    assert_eq!(report.overruns, 1, "only the two-period tick overran");
+    assert_eq!(report.late_wakeups, 0);
+}
+
+#[test]
+fn a_single_tick_reports_a_rate_of_zero_not_nan() {
+    let report = run_with(Vec::new(), 1);
+    assert_eq!(report.ticks, 1);
+    assert_eq!(report.elapsed_s, 0.0);
+    assert_eq!(report.achieved_rate_hz, 0.0);
+}
