@@ -286,3 +286,14 @@ fn a_single_tick_reports_a_rate_of_zero_not_nan() {
     assert_eq!(report.elapsed_s, 0.0);
     assert_eq!(report.achieved_rate_hz, 0.0);
 }
+
+#[test]
+fn deadlines_are_skipped_only_when_the_loop_is_more_than_the_catch_up_behind() {
+    // A 101 ms stall leaves the loop exactly 100 ms (the catch-up) behind its next
+    // deadline: it catches up tick by tick. At 102 ms it is 101 ms behind: those deadlines
+    // are skipped.
+    let at_limit = run_with(vec![(5, Duration::from_millis(101))], 300);
+    assert_eq!(at_limit.skipped_deadlines, 0);
+    let past = run_with(vec![(5, Duration::from_millis(102))], 300);
+    assert_eq!(past.skipped_deadlines, 101);
+}
