@@ -100,12 +100,13 @@ fn simulate(fixture: Fixture, dt: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn analytic_curve(sys: &LinearProxySystem) -> Vec<(f64, f64)> {
+/// The reference's step response to `force_n` over the figure's window.
+fn analytic_curve(sys: &LinearProxySystem, force_n: f64) -> Vec<(f64, f64)> {
     let n = 4000;
     (0..=n)
         .map(|i| {
             let t = STEP_WINDOW_S * i as f64 / n as f64;
-            (t, sys.step_velocity(STEP_N, 0.0, t))
+            (t, sys.step_velocity(force_n, 0.0, t))
         })
         .collect()
 }
@@ -116,6 +117,10 @@ struct StepSpec<'a> {
     fixture: Fixture,
     dt: f64,
     reference: &'a LinearProxySystem,
+    /// The step the reference is driven with: the hand force for a linear fixture; for a
+    /// linearisation, the force that puts its steady speed at the fixed point, so the
+    /// curve shows the linearised modes approaching it.
+    reference_force_n: f64,
     steady_analytic: f64,
     analytic_model: &'static str,
     /// Report `ω_n` and `ζ` (meaningful for the linear active case only).
@@ -125,12 +130,12 @@ struct StepSpec<'a> {
 fn step_case(spec: &StepSpec) -> (StepCase, Vec<(f64, f64)>) {
     let (sys, dt) = (spec.reference, spec.dt);
     let sim = simulate(spec.fixture, dt);
-    let analytic = analytic_curve(sys);
+    let analytic = analytic_curve(sys, spec.reference_force_n);
     let (t_sim, v_sim) = peak(&window(&sim));
     let (t_an, v_an) = peak(&analytic);
     let max_abs_error = sim
         .iter()
-        .map(|&(t, v)| (v - sys.step_velocity(STEP_N, 0.0, t)).abs())
+        .map(|&(t, v)| (v - sys.step_velocity(spec.reference_force_n, 0.0, t)).abs())
         .fold(0.0, f64::max);
     let case = StepCase {
         name: format!("{}_step_dt{}", spec.fixture_name, dt),
@@ -188,13 +193,14 @@ fn fig2(dir: &Path, active_sys: &LinearProxySystem) -> Result<(Vec<StepCase>, Pa
         fixture: active(true, K_PF, 0.0),
         dt,
         reference: active_sys,
+        reference_force_n: STEP_N,
         steady_analytic: active_sys.steady_speed(STEP_N, 0.0),
         analytic_model: "continuous G(s) = (s + a)/(m s^2 + m a s + k_r)",
         with_modes: true,
     });
     series.push(Series::dashed(
         "analytic G(s)",
-        ms(&analytic_curve(active_sys)),
+        ms(&analytic_curve(active_sys, STEP_N)),
         plot::GREY,
     ));
     let path = dir.join("fig2_active_step.png");
@@ -203,25 +209,30 @@ fn fig2(dir: &Path, active_sys: &LinearProxySystem) -> Result<(Vec<StepCase>, Pa
 }
 
 /// Fig. 3: the passive fixture; the analytic overlay is the linearisation at the fixed
-/// point.
+/// point with the speed gain's slope included (scaled to reach the fixed point).
 fn fig3(dir: &Path, coupling: &Coupling) -> Result<(Vec<StepCase>, PathBuf)> {
     let params = TABLE_I_PASSIVE;
     let fixture = Fixture::Passive(params);
     let v_ss = passive_steady_speed(coupling, &params, STEP_N, 0.0, 0.0);
-    let k_delta_ss = params.speed_gain(0.0, v_ss);
-    let passive_sys = LinearProxySystem::passive_frozen(MASS, 0.0, coupling, k_delta_ss);
+    let passive_sys =
+        LinearProxySystem::passive_linearised(MASS, 0.0, coupling, &params, (STEP_N, 0.0, v_ss));
+    let force_to_fixed_point = v_ss / passive_sys.steady_speed(1.0, 0.0);
     let (cases, mut series) = at_both_rates(|dt| StepSpec {
         fixture_name: "passive",
         fixture,
         dt,
         reference: &passive_sys,
+        reference_force_n: force_to_fixed_point,
         steady_analytic: v_ss,
-        analytic_model: "steady speed: fixed point of v = k_s k_d(v) f_h / (1 + k_s k_d(v) b); curve: linearised with k_d frozen at k_d(v_ss)",
+        analytic_model: "steady speed: fixed point of v = k_s k_d(v) f_h / (1 + k_s k_d(v) b); curve: linearised there with dk_d/dv included",
         with_modes: false,
     });
     series.push(Series::dashed(
-        format!("linearised at fixed point (k_δ = {k_delta_ss:.3})"),
-        ms(&analytic_curve(&passive_sys)),
+        format!(
+            "linearised at fixed point, ∂k_δ/∂v included (ζ = {:.2})",
+            passive_sys.damping_ratio()
+        ),
+        ms(&analytic_curve(&passive_sys, force_to_fixed_point)),
         plot::GREY,
     ));
     series.push(Series::dashed(

@@ -53,6 +53,37 @@ impl LinearProxySystem {
         }
     }
 
+    /// The passive fixture linearised at its forward fixed point `v_ss` under the hand
+    /// force `f_h`, with the speed gain's dependence on the proxy speed included. With
+    /// `G(v) = g/(1 + g b)`, `g = k_s k_δ(v)` and the spring force `f = f_h − b_m v_ss`,
+    /// the proxy law `v_p = G(v_p) f` gives `∂v_p/∂f = G / (1 − f G'(v_ss))`, so
+    /// `a = k_r G / (1 − f G')`. `G'` is taken by a central difference of
+    /// [`PassiveParams::speed_gain`] (zero where `k_δ` sits on a clamp). Freezing `k_δ`
+    /// instead (`passive_frozen`) drops the `f G'` term: with `k_δ = e^{−v}` it makes the
+    /// loop look overdamped (ζ ≈ 1.06 at Table I) when it is slightly underdamped (≈ 0.89).
+    pub fn passive_linearised(
+        mass: f64,
+        master_damping: f64,
+        coupling: &Coupling,
+        params: &PassiveParams,
+        (hand_force, desired_speed, v_ss): (f64, f64, f64),
+    ) -> Self {
+        let big_g = |v: f64| {
+            let g = coupling.admittance * params.speed_gain(desired_speed, v);
+            g / (1.0 + g * coupling.damping)
+        };
+        let h = 1e-6 * v_ss.abs().max(1e-3);
+        let slope = (big_g(v_ss + h) - big_g(v_ss - h)) / (2.0 * h);
+        let f = hand_force - master_damping * v_ss;
+        Self {
+            mass,
+            master_damping,
+            stiffness: coupling.stiffness,
+            a: coupling.stiffness * big_g(v_ss) / (1.0 - f * slope),
+            c: 0.0,
+        }
+    }
+
     /// Natural frequency `ω_n = √(k_r/m)`, rad/s.
     pub fn natural_frequency(&self) -> f64 {
         (self.stiffness / self.mass).sqrt()

@@ -313,3 +313,34 @@ fn speed_filter_stops_steep_passive_gain_from_ringing_without_moving_its_fixed_p
         "{filtered_mean} vs fixed point {expected}"
     );
 }
+
+#[test]
+fn the_passive_fixture_linearised_with_its_gain_slope_is_slightly_underdamped() {
+    // Table I: k_δ = e^{−v} (k_v = k_sv = 1, v_d = 0), k_s = 1, b = 0.35, k_r = 200,
+    // m = 0.06, f_h = 0.4, no master damping. By hand: with g = e^{−v} at v_ss,
+    // ∂v_p/∂f = G / (1 + f g / (1 + g b)²), G = g / (1 + g b), ζ = k_r ∂v_p/∂f / (2 ω_n).
+    let params = match passive(true, 0.25) {
+        Fixture::Passive(p) => p,
+        _ => unreachable!(),
+    };
+    let coupling = Coupling::TABLE_I;
+    let v_ss = vguide_sim::analytic::passive_steady_speed(&coupling, &params, 0.4, 0.0, 0.0);
+    assert!((v_ss - 0.245635).abs() < 1e-6);
+    let g = (-v_ss).exp();
+    let big_g = g / (1.0 + g * 0.35);
+    let slope_term = 0.4 * g / (1.0 + g * 0.35).powi(2);
+    let omega = (200.0f64 / 0.06).sqrt();
+    let zeta_by_hand = 200.0 * big_g / (1.0 + slope_term) / (2.0 * omega);
+    let frozen_by_hand = 200.0 * big_g / (2.0 * omega);
+    let sys =
+        LinearProxySystem::passive_linearised(0.06, 0.0, &coupling, &params, (0.4, 0.0, v_ss));
+    assert!(
+        (sys.damping_ratio() - zeta_by_hand).abs() < 1e-6,
+        "{}",
+        sys.damping_ratio()
+    );
+    assert!((zeta_by_hand - 0.8917).abs() < 1e-3, "{zeta_by_hand}");
+    assert!((frozen_by_hand - 1.0636).abs() < 1e-3, "{frozen_by_hand}");
+    let frozen = LinearProxySystem::passive_frozen(0.06, 0.0, &coupling, g);
+    assert!((frozen.damping_ratio() - frozen_by_hand).abs() < 1e-9);
+}
