@@ -135,7 +135,15 @@ impl GuidanceField {
         let steering = correction - tangent.as_ref() * correction.dot(&tangent);
         let raw = tangent.as_ref() + steering * self.correction_gain_per_m;
         let norm = raw.norm();
-        let direction = if norm < MIN_DIRECTION_NORM {
+        let beyond_end = !self.path.is_closed()
+            && s >= self.path.length()
+            && correction.dot(&tangent) < 0.0
+            && correction.norm() >= MIN_DIRECTION_NORM;
+        let direction = if beyond_end {
+            // Past the end of an open path the way to go is back to the end: moving on
+            // is then "backwards" for every fixture (resisted), and coming back is not.
+            Unit::new_normalize(correction)
+        } else if norm < MIN_DIRECTION_NORM {
             tangent
         } else {
             Unit::new_unchecked(raw / norm)

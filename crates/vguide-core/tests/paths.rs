@@ -204,22 +204,32 @@ fn end_ramp_brings_desired_speed_to_zero_at_the_end_of_an_open_path() {
 }
 
 #[test]
-fn past_the_end_of_an_open_path_the_preferred_direction_never_flips() {
+fn past_the_end_of_an_open_path_the_preferred_direction_points_back_to_the_end() {
+    // Moving on past the end must not be the preferred direction (it was, when δ_d kept
+    // the end tangent): δ_d points back at the end point, steadily, however far out.
     let line = LineSegment::new(Point::origin(), Point::new(1.0, 0.0, 0.0)).unwrap();
     let k_c = 50.0;
     let field =
         GuidanceField::new(line.into(), SpeedProfile::constant(0.2).unwrap(), k_c, 0.1).unwrap();
-    for i in 0..200 {
-        // From the end to 10 cm past it, 1 mm off the line: k_c · d passes 1 at 2 cm.
+    for i in 1..200 {
+        // From the end to 10 cm past it, 1 mm off the line.
         let q = Point::new(1.0 + i as f64 * 5e-4, 0.001, 0.0);
         let f = field.evaluate(&q, &field.path().nearest(&q));
+        let to_end = (Point::new(1.0, 0.0, 0.0) - q).normalize();
         assert!(
-            f.direction.x > 0.99,
-            "δ_d flipped at {} m past the end: {:?}",
+            (f.direction.as_ref() - to_end).norm() < 1e-12,
+            "δ_d at {} m past the end: {:?}",
             q.x - 1.0,
             f.direction
         );
-        assert!(f.direction.y < 0.0, "it still steers back toward the line");
         assert_eq!(f.desired_speed, 0.0);
     }
+    // Inside the path, at the end ramp, it is still the tangent, steered toward the line.
+    let q = Point::new(0.99, 0.001, 0.0);
+    let f = field.evaluate(&q, &field.path().nearest(&q));
+    assert!(
+        f.direction.x > 0.99 && f.direction.y < 0.0,
+        "{:?}",
+        f.direction
+    );
 }
