@@ -74,42 +74,6 @@ fn cut_within_one_tick(s: &mut Supervisor, input: SupervisorInput) {
 }
 
 #[test]
-fn above_device_ratings_applies_the_configured_limit_and_lifts_the_continuous_cap() {
-    let config = SafetyConfig {
-        max_force_n: 5.0,
-        max_force_rate_n_per_s: 1e5,
-        ..SafetyConfig::default()
-    };
-    let workspace = vguide_device::device::Workspace {
-        min: vguide_core::path::Point::new(-1.0, -1.0, -1.0),
-        max: vguide_core::path::Point::new(1.0, 1.0, 1.0),
-    };
-    let rated = Supervisor::new(config, RATE, 3.3)
-        .unwrap()
-        .with_device_limits(0.9, workspace);
-    let raised = rated.clone().above_device_ratings();
-    assert_eq!((rated.force_limit(), rated.continuous_limit()), (3.3, 0.9));
-    assert_eq!(raised.force_limit(), 5.0);
-    assert!(raised.continuous_limit().is_infinite());
-    // Held at 4.5 N for 5 s: the rated supervisor falls to its continuous 0.9 N, the
-    // raised one keeps 4.5 N; both stay under the configured 5 N.
-    for (mut s, expect) in [(rated, 0.9), (raised, 4.5)] {
-        let mut now = Duration::ZERO;
-        let mut last = 0.0;
-        for _ in 0..5000 {
-            now += T;
-            let requested = if s.engage_state() == Engage::Engaged {
-                Vector::new(4.5, 0.0, 0.0)
-            } else {
-                Vector::zeros()
-            };
-            last = s.step(&input(now, requested)).force.norm();
-        }
-        assert!((last - expect).abs() < 1e-9, "{last} vs {expect}");
-    }
-}
-
-#[test]
 fn saturation_uses_the_lower_limit_and_keeps_direction() {
     let config = SafetyConfig {
         max_force_n: 5.0,

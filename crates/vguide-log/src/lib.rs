@@ -11,12 +11,14 @@
 pub mod check;
 pub mod reader;
 pub mod schema;
+pub mod trial_log;
 pub mod writer;
 
 pub use reader::{
     Integrity, LogSummary, TrialSummary, export_csv, read_config, read_metadata, records, summarise,
 };
-pub use writer::{ClosedTrialLog, LogError, LogHeader, TrialLog, WriterHandle, spawn_writer};
+pub use trial_log::{ClosedTrialLog, TrialLog};
+pub use writer::{LogError, LogHeader, WriterHandle, spawn_writer};
 
 /// Topic of the per-tick state.
 pub const STATE_TOPIC: &str = "/vguide/state";

@@ -4,8 +4,8 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -15,6 +15,7 @@ use thiserror::Error;
 use vguide_device::record::{COLUMNS, TickRecord};
 use vguide_device::servo::LogEvent;
 
+use crate::trial_log::{ClosedTrialLog, OpenTrial, TrialLog, TrialLogs, note_fault, trial_mark};
 use crate::{CONFIG_TOPIC, EVENTS_TOPIC, METADATA_NAME, STATE_TOPIC, TIMING_TOPIC, schema};
 
 /// A log could not be written or read.
@@ -70,40 +71,6 @@ pub struct WriterHandle {
     done: Arc<AtomicBool>,
     thread: JoinHandle<Result<u64, LogError>>,
     trials: Arc<TrialLogs>,
-}
-
-/// A per-trial log, written beside the session's log from a trial's start mark to its end
-/// mark.
-#[derive(Debug, Clone)]
-pub struct TrialLog {
-    /// The trial number of the marks.
-    pub trial: u32,
-    /// The file.
-    pub path: PathBuf,
-    /// Its header (metadata: subject, condition, trial).
-    pub header: LogHeader,
-}
-
-/// A closed per-trial log.
-#[derive(Debug)]
-pub struct ClosedTrialLog {
-    /// The trial number.
-    pub trial: u32,
-    /// The file.
-    pub path: PathBuf,
-    /// Messages written, or why the file could not be written.
-    pub outcome: Result<u64, LogError>,
-    /// The end mark was reached (false: the session ended first).
-    pub ended: bool,
-}
-
-/// Trial logs waiting for their start mark, and those closed.
-#[derive(Debug, Default)]
-struct TrialLogs {
-    queued: Mutex<Vec<TrialLog>>,
-    closed: Mutex<Vec<ClosedTrialLog>>,
-    /// The latched fault's message, as logged (cleared by a reset).
-    fault: Mutex<Option<String>>,
 }
 
 impl WriterHandle {
@@ -194,30 +161,30 @@ fn open_exclusive(path: &Path) -> Result<File, LogError> {
 }
 
 /// An open file with its channels.
-struct Sink {
+pub(crate) struct Sink {
     path: PathBuf,
-    writer: McapWriter,
+    pub(crate) writer: McapWriter,
     channels: [u16; 4],
     sequence: [u32; 4],
     epoch_ns: u64,
-    written: u64,
+    pub(crate) written: u64,
     last_flush: Instant,
 }
 
-const STATE: usize = 0;
-const EVENTS: usize = 1;
+pub(crate) const STATE: usize = 0;
+pub(crate) const EVENTS: usize = 1;
 const TIMING: usize = 2;
 const CONFIG: usize = 3;
 
 impl Sink {
-    fn err(&self, e: mcap::McapError) -> LogError {
+    pub(crate) fn err(&self, e: mcap::McapError) -> LogError {
         LogError::Mcap {
             path: self.path.clone(),
             message: e.to_string(),
         }
     }
 
-    fn open(path: &Path, header: &LogHeader) -> Result<Self, LogError> {
+    pub(crate) fn open(path: &Path, header: &LogHeader) -> Result<Self, LogError> {
         let mcap_err = |e: mcap::McapError| LogError::Mcap {
             path: path.to_path_buf(),
             message: e.to_string(),
@@ -267,7 +234,7 @@ impl Sink {
         Ok(sink)
     }
 
-    fn write(&mut self, slot: usize, t: f64, body: &Value) -> Result<(), LogError> {
+    pub(crate) fn write(&mut self, slot: usize, t: f64, body: &Value) -> Result<(), LogError> {
         let time = self.epoch_ns + (t.max(0.0) * 1e9) as u64;
         self.sequence[slot] += 1;
         let header = MessageHeader {
@@ -284,7 +251,7 @@ impl Sink {
         Ok(())
     }
 
-    fn flush_if_due(&mut self) -> Result<(), LogError> {
+    pub(crate) fn flush_if_due(&mut self) -> Result<(), LogError> {
         if self.last_flush.elapsed() >= FLUSH_EVERY {
             let result = self.writer.flush();
             result.map_err(|e| self.err(e))?;
@@ -429,89 +396,4 @@ pub fn spawn_writer(
         thread,
         trials,
     })
-}
-
-/// A trial log being written. A write error is kept and reported when it closes; the
-/// session's own log goes on.
-struct OpenTrial {
-    trial: u32,
-    path: PathBuf,
-    sink: Result<Sink, LogError>,
-}
-
-impl OpenTrial {
-    fn write(&mut self, slot: usize, t: f64, body: &Value) {
-        let failed = match self.sink.as_mut() {
-            Ok(sink) => sink
-                .write(slot, t, body)
-                .and_then(|()| sink.flush_if_due())
-                .err(),
-            Err(_) => None,
-        };
-        if let Some(e) = failed {
-            self.sink = Err(e);
-        }
-    }
-
-    fn close(self, logs: &TrialLogs, ended: bool) {
-        let outcome = self.sink.and_then(|mut sink| {
-            let result = sink.writer.finish();
-            result.map_err(|e| sink.err(e))?;
-            Ok(sink.written)
-        });
-        if let Ok(mut closed) = logs.closed.lock() {
-            closed.push(ClosedTrialLog {
-                trial: self.trial,
-                path: self.path,
-                outcome,
-                ended,
-            });
-        }
-    }
-}
-
-/// Keeps the latest fault's message for [`WriterHandle::fault`].
-fn note_fault(event: &LogEvent, logs: &TrialLogs) {
-    let update = match event {
-        LogEvent::Fault { fault, .. } => Some(Some(fault.to_string())),
-        LogEvent::Command {
-            command: vguide_device::command::LoopCommand::ResetFault,
-            ..
-        } => Some(None),
-        _ => None,
-    };
-    if let (Some(value), Ok(mut slot)) = (update, logs.fault.lock()) {
-        *slot = value;
-    }
-}
-
-/// Opens a queued trial log at its start mark (`before` the mark is written, so the mark is
-/// in it) and closes it at its end mark (after).
-fn trial_mark(event: &LogEvent, logs: &TrialLogs, open: &mut Option<OpenTrial>, before: bool) {
-    use vguide_device::command::LoopCommand;
-    let LogEvent::Command { command, .. } = event else {
-        return;
-    };
-    match (*command, before) {
-        (LoopCommand::TrialStart(n), true) => {
-            if let Some(previous) = open.take() {
-                previous.close(logs, false);
-            }
-            let queued = logs.queued.lock().ok().and_then(|mut q| {
-                let i = q.iter().position(|l| l.trial == n)?;
-                Some(q.remove(i))
-            });
-            *open = queued.map(|log| OpenTrial {
-                trial: n,
-                sink: Sink::open(&log.path, &log.header),
-                path: log.path,
-            });
-        }
-        (LoopCommand::TrialEnd(n), false) if open.as_ref().is_some_and(|o| o.trial == n) => {
-            if let Some(done) = open.take() {
-                done.close(logs, true);
-            }
-        }
-        _ => {}
-    }
 }
