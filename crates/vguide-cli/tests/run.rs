@@ -397,17 +397,25 @@ fn unsafe_limits_raise_the_force_limit_above_the_rating_only_when_asked_and_are_
             meta["unsafe_limits"].clone(),
         )
     };
+    // A 0.2 s run of `config` logged to `log`, with or without the flag.
+    let run_logged = |log: &std::path::Path, unsafe_limits: bool| {
+        let mut args = vec![
+            "run",
+            "--config",
+            config.to_str().unwrap(),
+            "--duration",
+            "0.2",
+            "-q",
+            "--log",
+            log.to_str().unwrap(),
+        ];
+        if unsafe_limits {
+            args.push("--unsafe-limits");
+        }
+        common::vguide(&args)
+    };
     let capped = dir.join("capped.mcap");
-    let out = common::vguide(&[
-        "run",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        "0.2",
-        "-q",
-        "--log",
-        capped.to_str().unwrap(),
-    ]);
+    let out = run_logged(&capped, false);
     assert!(out.status.success());
     let said = |o: &std::process::Output| {
         format!(
@@ -423,17 +431,7 @@ fn unsafe_limits_raise_the_force_limit_above_the_rating_only_when_asked_and_are_
     );
     assert_eq!(limit_in(&capped), (3.3, "false".to_string()));
     let raised = dir.join("raised.mcap");
-    let out = common::vguide(&[
-        "run",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        "0.2",
-        "-q",
-        "--log",
-        raised.to_str().unwrap(),
-        "--unsafe-limits",
-    ]);
+    let out = run_logged(&raised, true);
     assert!(out.status.success());
     assert!(
         said(&out).contains("warning: --unsafe-limits"),
@@ -445,17 +443,7 @@ fn unsafe_limits_raise_the_force_limit_above_the_rating_only_when_asked_and_are_
     assert!(String::from_utf8_lossy(&summary.stdout).contains("UNSAFE"));
     // The physical bound still holds with the flag.
     std::fs::write(&config, "[safety]\nmax_force = 80\n").unwrap();
-    let out = common::vguide(&[
-        "run",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        "0.2",
-        "-q",
-        "--log",
-        dir.join("x.mcap").to_str().unwrap(),
-        "--unsafe-limits",
-    ]);
+    let out = run_logged(&dir.join("x.mcap"), true);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("safety.max_force = 80"));
 }

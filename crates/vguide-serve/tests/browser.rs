@@ -233,6 +233,13 @@ fn check_not_blank(png_bytes: &[u8]) -> (u32, u32) {
     (info.width, info.height)
 }
 
+/// A screenshot, checked not blank, kept as `name` under `VGUIDE_SCREENSHOTS`.
+fn screenshot(driver: &Driver, name: &str) {
+    let png = driver.screenshot();
+    check_not_blank(&png);
+    keep(name, &png);
+}
+
 fn keep(name: &str, bytes: &[u8]) {
     if let Ok(dir) = std::env::var("VGUIDE_SCREENSHOTS") {
         let dir = PathBuf::from(dir);
@@ -298,9 +305,7 @@ fn a_person_trains_is_measured_and_records_a_demonstration_in_chromium() {
     assert_eq!(&row[..3], ["S03", "passive+sg", "1"]);
     assert!((row[4].parse::<f64>().unwrap() - err_curve).abs() < 1e-12);
     assert_eq!(row[9], "1", "completed: the drag reached the end");
-    let trained = driver.screenshot();
-    check_not_blank(&trained);
-    keep("trainer.png", &trained);
+    screenshot(&driver, "trainer.png");
 
     // Record a short demonstration, preview it, save it and train on it.
     driver.click("#record-start");
@@ -320,9 +325,7 @@ fn a_person_trains_is_measured_and_records_a_demonstration_in_chromium() {
         "return !document.querySelector('#record-save').disabled",
         Duration::from_secs(20),
     );
-    let recorded = driver.screenshot();
-    check_not_blank(&recorded);
-    keep("trainer-recording.png", &recorded);
+    screenshot(&driver, "trainer-recording.png");
     driver.type_into("#record-name", "mouse-demo");
     driver.click("#record-save");
     driver.wait_for(
