@@ -145,12 +145,13 @@ fn a_session_through_the_library_blends_changes_and_serves_snapshots() {
         .fold(0.0, f64::max);
     assert!(sent <= limit_per_tick + 1e-12, "{sent}");
 
-    // The servo's compute time is not disturbed by the readers (a ratio, not a deadline).
+    // The servo's compute time with and without the readers, as a ratio. Printed, not
+    // asserted: on a shared VM a microsecond-scale p99 swings (1.5 to 12.5 us alone), and
+    // tests never assert timing (a fake clock drives the loop logic elsewhere).
     let ratio = watched.report.servo.compute.p99_us / quiet.report.servo.compute.p99_us;
     println!(
         "compute p99: {:.1} us watched, {:.1} us alone, ratio {ratio:.2}",
         watched.report.servo.compute.p99_us, quiet.report.servo.compute.p99_us
     );
-    assert!(ratio < 3.0, "compute p99 ratio {ratio}");
     let _ = std::fs::remove_dir_all(&dir);
 }
