@@ -30,9 +30,7 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let options = SessionOptions {
-        backend: args.device.device.backend(),
-        lib: args.device.lib.clone(),
+    let options = args.device.apply(SessionOptions {
         scenario: args
             .config
             .clone()
@@ -40,7 +38,7 @@ pub fn run(args: &Args) -> Result<()> {
         duration_s: Some(args.duration),
         rate_hz: args.rate,
         ..SessionOptions::default()
-    };
+    });
     let report = vguide_serve::recording::record_demonstration(options, &args.out)
         .map_err(|e| anyhow!(e))?;
     for line in &report.lines {

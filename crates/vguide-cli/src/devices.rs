@@ -25,11 +25,17 @@ pub struct Args {
     /// libdhd.so to use (else VGUIDE_FORCEDIMENSION_LIB, then the loader path).
     #[arg(long, value_name = "FILE.so")]
     pub forcedimension_lib: Option<PathBuf>,
+    /// The DDS domain to look for CRTK devices on (ROS_DOMAIN_ID).
+    #[arg(long, value_name = "ID", default_value_t = 0)]
+    pub domain: u16,
 }
 
 /// Lists the backends. Exits 0 whether or not any library is installed.
 pub fn run(args: &Args) -> Result<()> {
     check("--seconds", args.seconds, Range::Closed(0.1, 60.0))?;
+    if args.domain > 232 {
+        anyhow::bail!("--domain {}: must be 0 to 232 (ROS 2 domains)", args.domain);
+    }
     let check = args.check.then_some(args.seconds);
     let mut found = 0;
     for backend in BackendKind::ALL {
@@ -38,7 +44,7 @@ pub fn run(args: &Args) -> Result<()> {
             BackendKind::ForceDimension => args.forcedimension_lib.as_deref(),
             _ => None,
         };
-        let p = probe(backend, lib, check);
+        let p = probe(backend, lib, check, args.domain);
         found += usize::from(p.library_found());
         for line in p.lines() {
             println!("{line}");

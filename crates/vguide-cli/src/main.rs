@@ -2,6 +2,7 @@
 //! reproduce the paper's results.
 
 mod bench_loop;
+mod crtk_sim;
 mod demo;
 mod demo_record;
 mod devices;
@@ -52,6 +53,9 @@ enum Command {
     Serve(serve::Args),
     /// Run an experiment over a grid of gains: sweep.csv and a heat map of mean Err.
     Sweep(experiment::SweepArgs),
+    /// Serve the simulated device as a CRTK device over ROS 2 (like sawSensablePhantom), for
+    /// `vguide run --device crtk` without hardware.
+    CrtkSim(crtk_sim::Args),
 }
 
 fn main() -> ExitCode {
@@ -67,6 +71,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => experiment::run_sweep(&args),
         Command::Devices(args) => devices::run(&args),
         Command::Serve(args) => serve::run(&args),
+        Command::CrtkSim(args) => crtk_sim::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

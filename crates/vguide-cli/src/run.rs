@@ -19,6 +19,8 @@ pub enum DeviceArg {
     Openhaptics,
     /// Force Dimension DHD (libdhd.so): omega, sigma, delta, Novint Falcon.
     Forcedimension,
+    /// A CRTK device over ROS 2 (DDS, no ROS install): dVRK MTM, sawSensablePhantom Omni.
+    Crtk,
 }
 
 impl DeviceArg {
@@ -28,6 +30,7 @@ impl DeviceArg {
             Self::Sim => BackendKind::Sim,
             Self::Openhaptics => BackendKind::OpenHaptics,
             Self::Forcedimension => BackendKind::ForceDimension,
+            Self::Crtk => BackendKind::Crtk,
         }
     }
 }
@@ -42,6 +45,32 @@ pub struct DeviceArgs {
     /// VGUIDE_OPENHAPTICS_LIB / VGUIDE_FORCEDIMENSION_LIB, then the loader path).
     #[arg(long, value_name = "FILE.so")]
     pub lib: Option<PathBuf>,
+    /// The CRTK device's ROS 2 namespace, for --device crtk [default: [crtk] namespace,
+    /// else /arm].
+    #[arg(long, value_name = "NS")]
+    pub namespace: Option<String>,
+    /// The DDS domain (ROS_DOMAIN_ID) for --device crtk and --ros-state [default: [crtk]
+    /// domain_id, else 0].
+    #[arg(long, value_name = "ID")]
+    pub domain: Option<u32>,
+    /// Publish the session's state on ROS 2 (proxy, master, fixture_cf, s, v_d, path,
+    /// operating_state) under this namespace, for rviz or Foxglove.
+    #[arg(long, value_name = "NS", num_args = 0..=1, default_missing_value = "/vguide")]
+    pub ros_state: Option<String>,
+}
+
+impl DeviceArgs {
+    /// The session options with this device.
+    pub fn apply(&self, options: SessionOptions) -> SessionOptions {
+        SessionOptions {
+            backend: self.device.backend(),
+            lib: self.lib.clone(),
+            crtk_namespace: self.namespace.clone(),
+            crtk_domain: self.domain,
+            ros_state: self.ros_state.clone(),
+            ..options
+        }
+    }
 }
 
 /// Fixtures selectable on the command line.
@@ -84,13 +113,9 @@ pub enum OnOff {
 #[derive(ClapArgs)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// Device backend.
-    #[arg(long, value_enum, default_value = "sim")]
-    pub device: DeviceArg,
-    /// The vendor library for --device openhaptics / forcedimension (else
-    /// VGUIDE_OPENHAPTICS_LIB / VGUIDE_FORCEDIMENSION_LIB, then the loader path).
-    #[arg(long, value_name = "FILE.so")]
-    pub lib: Option<PathBuf>,
+    /// The device.
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Follow a guide from `vguide demo import` (path, speed profile, pauses).
     #[arg(long, value_name = "GUIDE.json", conflicts_with = "config")]
     pub guide: Option<PathBuf>,
@@ -136,9 +161,7 @@ impl Args {
             (None, Some(guide)) => ScenarioSource::Guide(guide.clone()),
             (None, None) => ScenarioSource::Default,
         };
-        SessionOptions {
-            backend: self.device.backend(),
-            lib: self.lib.clone(),
+        self.device.apply(SessionOptions {
             scenario,
             fixture: self.fixture.map(FixtureArg::kind),
             speed_guidance: self.speed_guidance.map(|s| s == OnOff::On),
@@ -151,7 +174,8 @@ impl Args {
             force: self.force,
             stop_on_fault: true,
             unsafe_limits: self.unsafe_limits,
-        }
+            ..SessionOptions::default()
+        })
     }
 }
 

@@ -55,6 +55,9 @@ pub fn run(args: &Args) -> Result<()> {
         rate_hz: args.rate,
         realtime: args.realtime == OnOff::On,
         signals: true,
+        crtk_namespace: args.device.namespace.clone(),
+        crtk_domain: args.device.domain,
+        ros_state: args.device.ros_state.clone(),
     };
     let config = options.validate()?;
     let lines = vguide_serve::run(config, |server| {

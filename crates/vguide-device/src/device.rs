@@ -81,4 +81,9 @@ pub trait HapticDevice {
     fn read(&mut self) -> Result<DeviceSample, Self::Error>;
     /// Commands a force, N, held until the next command.
     fn command_force(&mut self, force_n: Vector) -> Result<(), Self::Error>;
+    /// The newest round trip of a force command, where the link measures one (a device
+    /// over a network that echoes its commands); `None` for devices on a local bus.
+    fn round_trip(&self) -> Option<Duration> {
+        None
+    }
 }

@@ -24,7 +24,7 @@ const fn col(name: &'static str, unit: &'static str, description: &'static str) 
 }
 
 /// Number of columns.
-pub const COLUMN_COUNT: usize = 31;
+pub const COLUMN_COUNT: usize = 33;
 
 /// Every column, in order.
 pub const COLUMNS: [Column; COLUMN_COUNT] = [
@@ -79,6 +79,16 @@ pub const COLUMNS: [Column; COLUMN_COUNT] = [
         "us",
         "time this tick took (NaN where not measured)",
     ),
+    col(
+        "sample_age_us",
+        "us",
+        "age of the device sample this tick used, on vguide's clock (a CRTK device: since it arrived)",
+    ),
+    col(
+        "rtt_us",
+        "us",
+        "newest round trip of a force command over the device's link (NaN where not measured)",
+    ),
 ];
 
 /// One servo tick.
@@ -114,6 +124,10 @@ pub struct TickRecord {
     pub period_us: f64,
     /// Time this tick took, µs (NaN where not measured).
     pub compute_us: f64,
+    /// Age of the device sample used, µs.
+    pub sample_age_us: f64,
+    /// Newest round trip of a force command, µs (NaN where not measured).
+    pub rtt_us: f64,
 }
 
 impl Default for TickRecord {
@@ -160,6 +174,8 @@ impl TickRecord {
             flag(self.fault),
             self.period_us,
             self.compute_us,
+            self.sample_age_us,
+            self.rtt_us,
         ]);
         out
     }
@@ -183,6 +199,8 @@ impl TickRecord {
             fault: v[28] != 0.0 && !v[28].is_nan(),
             period_us: v[29],
             compute_us: v[30],
+            sample_age_us: v[31],
+            rtt_us: v[32],
         }
     }
 }
@@ -214,6 +232,8 @@ mod tests {
             fault: false,
             period_us: 1000.0,
             compute_us: f64::NAN,
+            sample_age_us: 120.0,
+            rtt_us: 850.0,
         };
         let v = r.values();
         assert_eq!(v[column_index("speed").unwrap()], 0.5);
@@ -221,6 +241,8 @@ mod tests {
         assert_eq!(v[column_index("fctrl_y").unwrap()], 0.5);
         assert_eq!(v[column_index("fh_z").unwrap()], -3.0);
         assert_eq!(v[column_index("saturated").unwrap()], 1.0);
+        assert_eq!(v[column_index("sample_age_us").unwrap()], 120.0);
+        assert_eq!(v[column_index("rtt_us").unwrap()], 850.0);
         let back = TickRecord::from_values(&v);
         assert!(back.compute_us.is_nan());
         assert_eq!(

@@ -36,6 +36,12 @@ pub struct ServeOptions {
     pub realtime: bool,
     /// Install the session's signal handlers.
     pub signals: bool,
+    /// The CRTK device's namespace (`--device crtk`).
+    pub crtk_namespace: Option<String>,
+    /// The DDS domain.
+    pub crtk_domain: Option<u32>,
+    /// Publish the session's state on ROS 2 under this namespace.
+    pub ros_state: Option<String>,
 }
 
 impl Default for ServeOptions {
@@ -52,6 +58,9 @@ impl Default for ServeOptions {
             rate_hz: 1000.0,
             realtime: true,
             signals: true,
+            crtk_namespace: None,
+            crtk_domain: None,
+            ros_state: None,
         }
     }
 }
@@ -151,6 +160,9 @@ impl ServeOptions {
             log: self.out_dir.join("session.mcap"),
             // A fault latches at zero force and waits for the page's reset button.
             stop_on_fault: false,
+            crtk_namespace: self.crtk_namespace.clone(),
+            crtk_domain: self.crtk_domain,
+            ros_state: self.ros_state.clone(),
             ..SessionOptions::default()
         };
         let mut scenario = session.validate()?.scenario;

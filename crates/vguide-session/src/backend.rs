@@ -18,11 +18,18 @@ pub enum BackendKind {
     OpenHaptics,
     /// Force Dimension DHD (`libdhd.so`): omega, sigma, delta, Novint Falcon.
     ForceDimension,
+    /// A CRTK device over ROS 2 (DDS): a dVRK MTM, sawSensablePhantom's Omni.
+    Crtk,
 }
 
 impl BackendKind {
     /// Every backend, in the order `vguide devices` lists them.
-    pub const ALL: [BackendKind; 3] = [Self::Sim, Self::OpenHaptics, Self::ForceDimension];
+    pub const ALL: [BackendKind; 4] = [
+        Self::Sim,
+        Self::OpenHaptics,
+        Self::ForceDimension,
+        Self::Crtk,
+    ];
 
     /// The name on the command line and in logs.
     pub fn name(self) -> &'static str {
@@ -30,6 +37,7 @@ impl BackendKind {
             Self::Sim => "sim",
             Self::OpenHaptics => "openhaptics",
             Self::ForceDimension => "forcedimension",
+            Self::Crtk => "crtk",
         }
     }
 
@@ -45,7 +53,7 @@ impl BackendKind {
 
     fn vendor(self) -> Option<Vendor> {
         match self {
-            Self::Sim => None,
+            Self::Sim | Self::Crtk => None,
             Self::OpenHaptics => Some(Vendor::OpenHaptics),
             Self::ForceDimension => Some(Vendor::ForceDimension),
         }
@@ -66,6 +74,13 @@ pub enum Probe {
     },
     /// The library is there but unusable (wrong library, missing functions).
     Unusable(String),
+    /// Devices on a network (CRTK over DDS): one line each, or none seen.
+    Network {
+        /// The domain listened on.
+        domain: u16,
+        /// One line per device (namespace and state).
+        devices: Vec<String>,
+    },
     /// The library loaded.
     Found {
         /// The library file.
@@ -198,11 +213,44 @@ fn probe_forcedimension(lib: Option<&Path>, check_s: Option<f64>) -> Probe {
     found(p.library, p.found_by, devices, check)
 }
 
+/// How long `vguide devices` listens for CRTK devices, s.
+pub const CRTK_LISTEN_S: f64 = 1.5;
+
+fn probe_crtk(domain: u16) -> Probe {
+    let listen = std::time::Duration::from_secs_f64(CRTK_LISTEN_S);
+    match vguide_crtk::discover::discover(domain, listen) {
+        Ok(found) => Probe::Network {
+            domain,
+            devices: found
+                .iter()
+                .map(|d| {
+                    let state = d.state.as_ref().map_or(
+                        "state not heard (operating_state may be published on change only)"
+                            .to_string(),
+                        |s| format!("{} (homed: {})", s.state, s.homed),
+                    );
+                    format!(
+                        "{}: {state} (vguide run --device crtk --namespace {})",
+                        d.namespace, d.namespace
+                    )
+                })
+                .collect(),
+        },
+        Err(e) => Probe::Unusable(e.to_string()),
+    }
+}
+
 /// Probes one backend; `lib` is its library where given, `check_s` the length of a
-/// zero-force servo check on each device found.
-pub fn probe(backend: BackendKind, lib: Option<&Path>, check_s: Option<f64>) -> BackendProbe {
+/// zero-force servo check on each device found, `domain` the DDS domain for CRTK.
+pub fn probe(
+    backend: BackendKind,
+    lib: Option<&Path>,
+    check_s: Option<f64>,
+    domain: u16,
+) -> BackendProbe {
     let probe = match backend {
         BackendKind::Sim => Probe::BuiltIn,
+        BackendKind::Crtk => probe_crtk(domain),
         BackendKind::OpenHaptics => probe_openhaptics(lib, check_s),
         BackendKind::ForceDimension => probe_forcedimension(lib, check_s),
     };
@@ -221,6 +269,14 @@ impl BackendProbe {
                 format!("  to install: {hint}"),
             ],
             Probe::Unusable(why) => vec![format!("{name}: {why}")],
+            Probe::Network { domain, devices } if devices.is_empty() => vec![format!(
+                "{name}: no CRTK device seen on DDS domain {domain} in {CRTK_LISTEN_S} s (is its ROS 2 node running? ROS_DOMAIN_ID / --domain must match)"
+            )],
+            Probe::Network { domain, devices } => {
+                let mut out = vec![format!("{name}: on DDS domain {domain}:")];
+                out.extend(devices.iter().map(|l| format!("  {l}")));
+                out
+            }
             Probe::Found {
                 library,
                 found_by,

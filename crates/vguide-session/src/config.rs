@@ -8,6 +8,9 @@ use vguide_device::safety::SafetyConfig;
 use vguide_sim::ScenarioConfig;
 use vguide_sim::scenario::{FixtureKind, InputKind, PathKind, SessionTable, SpeedKind};
 
+use vguide_crtk::config::{CrtkConfig, ReliabilityKind};
+use vguide_sim::scenario::CrtkTable;
+
 use crate::backend::BackendKind;
 use crate::error::SessionError;
 
@@ -58,6 +61,13 @@ pub struct SessionOptions {
     /// `--unsafe-limits`: `[safety] max_force` applies even above the device's rating
     /// (logged in the session's metadata and events).
     pub unsafe_limits: bool,
+    /// `--namespace`: the CRTK device's namespace (over `[crtk] namespace`).
+    pub crtk_namespace: Option<String>,
+    /// `--domain`: the DDS domain (over `[crtk] domain_id`).
+    pub crtk_domain: Option<u32>,
+    /// `--ros-state NAMESPACE`: publish the session's state on ROS 2 under this namespace
+    /// (on the CRTK domain).
+    pub ros_state: Option<String>,
 }
 
 /// Longest session accepted without `force`, s.
@@ -82,6 +92,9 @@ impl Default for SessionOptions {
             force: false,
             stop_on_fault: true,
             unsafe_limits: false,
+            crtk_namespace: None,
+            crtk_domain: None,
+            ros_state: None,
         }
     }
 }
@@ -115,6 +128,10 @@ pub struct SessionConfig {
     pub stop_on_fault: bool,
     /// The configured force limit applies above the device's ratings.
     pub unsafe_limits: bool,
+    /// Where the CRTK device is (used by `--device crtk` and the state publisher).
+    pub crtk: CrtkConfig,
+    /// Publish the session's state on ROS 2 under this configuration's namespace.
+    pub ros_state: Option<CrtkConfig>,
     /// Things the user should know that do not stop the session.
     pub warnings: Vec<String>,
 }
@@ -179,7 +196,76 @@ fn bad_option(
     })
 }
 
+/// The CRTK configuration: the command line over `[crtk]` over the defaults.
+fn crtk_config(
+    table: &CrtkTable,
+    namespace: Option<&str>,
+    domain: Option<u32>,
+    origin: &str,
+) -> Result<CrtkConfig, SessionError> {
+    let d = CrtkConfig::default();
+    let bad = |source| SessionError::CrtkConfig {
+        origin: origin.to_string(),
+        source,
+    };
+    let reliability = match &table.reliability {
+        Some(r) => ReliabilityKind::parse(r).map_err(bad)?,
+        None => d.reliability(),
+    };
+    CrtkConfig::new(
+        domain.or(table.domain_id).unwrap_or(d.domain_id().into()),
+        namespace
+            .or(table.namespace.as_deref())
+            .unwrap_or(d.namespace()),
+        reliability,
+        table.depth.unwrap_or(d.depth()),
+        table.require_homed.unwrap_or(d.require_homed()),
+        table
+            .connect_timeout
+            .unwrap_or(d.connect_timeout().as_secs_f64()),
+    )
+    .map_err(bad)
+}
+
 impl SessionOptions {
+    fn crtk(
+        &self,
+        scenario: &ScenarioConfig,
+        origin: &str,
+    ) -> Result<(CrtkConfig, Option<CrtkConfig>), SessionError> {
+        let from_cli = if self.crtk_namespace.is_some() || self.crtk_domain.is_some() {
+            format!("{origin} and the command line")
+        } else {
+            origin.to_string()
+        };
+        let crtk = crtk_config(
+            &scenario.crtk,
+            self.crtk_namespace.as_deref(),
+            self.crtk_domain,
+            &from_cli,
+        )?;
+        if self.backend != BackendKind::Crtk && self.crtk_namespace.is_some() {
+            return Err(SessionError::Conflict(
+                "--namespace is for --device crtk (--ros-state NAMESPACE names where vguide's own state goes)".into(),
+            ));
+        }
+        let state = match &self.ros_state {
+            Some(ns) => Some(
+                crtk_config(&scenario.crtk, Some(ns), self.crtk_domain, "--ros-state").map_err(
+                    |e| match e {
+                        SessionError::CrtkConfig { source, .. } => SessionError::CrtkConfig {
+                            origin: "--ros-state".into(),
+                            source,
+                        },
+                        other => other,
+                    },
+                )?,
+            ),
+            None => None,
+        };
+        Ok((crtk, state))
+    }
+
     /// Checks every option and the scenario, and builds the session's configuration.
     /// Nothing is opened or written.
     pub fn validate(&self) -> Result<SessionConfig, SessionError> {
@@ -249,6 +335,7 @@ impl SessionOptions {
                     origin: origin.clone(),
                     source,
                 })?;
+        let (crtk, ros_state) = self.crtk(&scenario, &origin)?;
         let mut warnings = scenario.notes.clone();
         let period = 1.0 / self.rate_hz;
         if (scenario.sim.dt - period).abs() > 1e-12 {
@@ -272,6 +359,8 @@ impl SessionOptions {
             signals: self.signals,
             stop_on_fault: self.stop_on_fault,
             unsafe_limits: self.unsafe_limits,
+            crtk,
+            ros_state,
         })
     }
 }

@@ -3,6 +3,7 @@
 //! callback (OpenHaptics runs each tick inside its HD scheduler). Either way the loop is
 //! the same [`ServoLoop`]; only who calls its `tick` differs.
 
+use vguide_crtk::CrtkDevice;
 use vguide_device::clock::MonotonicClock;
 use vguide_device::device::HapticDevice;
 use vguide_device::servo::{LoopReport, ServoLoop};
@@ -76,5 +77,21 @@ impl SessionDevice for DhdDevice {
             ));
         }
         Ok((report, notes))
+    }
+}
+
+impl SessionDevice for CrtkDevice {
+    const TICKS: TickSource = TickSource::DeadlineLoop;
+
+    fn drive(
+        mut servo: ServoLoop<Self, MonotonicClock>,
+        _rate_hz: f64,
+    ) -> Result<(LoopReport, Vec<String>), String> {
+        let report = servo.run_guarded();
+        let device = &servo.device;
+        Ok((
+            report,
+            vec![device.stats().summary(device.config().namespace())],
+        ))
     }
 }

@@ -53,6 +53,17 @@ pub enum SessionError {
     /// The log could not be written.
     #[error(transparent)]
     Log(#[from] vguide_log::LogError),
+    /// A CRTK configuration value out of range.
+    #[error("in {origin}: {source}")]
+    CrtkConfig {
+        /// Where the value came from.
+        origin: String,
+        /// What is wrong.
+        source: vguide_crtk::config::ConfigError,
+    },
+    /// The CRTK device could not be reached.
+    #[error(transparent)]
+    Crtk(#[from] vguide_crtk::CrtkError),
     /// File or thread trouble.
     #[error("{what}: {source}")]
     Io {

@@ -29,6 +29,7 @@
 pub mod backend;
 pub mod bench;
 pub mod config;
+pub mod crtk_sim;
 pub mod driver;
 pub mod error;
 pub mod guard;

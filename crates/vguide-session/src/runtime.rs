@@ -10,6 +10,8 @@ use std::time::Duration;
 
 use serde_json::json;
 use vguide_core::path::Curve;
+use vguide_crtk::CrtkDevice;
+use vguide_crtk::state::StatePublisher;
 use vguide_device::clock::MonotonicClock;
 use vguide_device::command::LoopCommand;
 use vguide_device::device::{Capabilities, HapticDevice};
@@ -51,6 +53,7 @@ pub struct SessionHandle {
     header: LogHeader,
     capabilities: Capabilities,
     pointer: Option<Arc<VectorCell>>,
+    ros_state: Option<StatePublisher>,
     _guard: Guard,
 }
 
@@ -138,6 +141,26 @@ fn open_dhd(config: &SessionConfig) -> Result<Parts<DhdDevice>, SessionError> {
     })
 }
 
+fn open_crtk(config: &SessionConfig) -> Result<Parts<CrtkDevice>, SessionError> {
+    let controller = build_controller(config)?;
+    let c = &config.crtk;
+    let note = format!(
+        "crtk: {} on DDS domain {} ({}, depth {}); watchdog {} ms on measured_cp",
+        c.namespace(),
+        c.domain_id(),
+        c.reliability().name(),
+        c.depth(),
+        config.safety.watchdog_ms
+    );
+    Ok(Parts {
+        device: CrtkDevice::connect(c)?,
+        controller,
+        hand_force: None,
+        pointer: None,
+        notes: vec![note],
+    })
+}
+
 fn build(config: &SessionConfig) -> Result<vguide_sim::Scenario, SessionError> {
     config
         .scenario
@@ -185,6 +208,7 @@ pub fn start(config: SessionConfig) -> Result<SessionHandle, SessionError> {
         BackendKind::Sim => launch(open_sim(&config)?, config),
         BackendKind::OpenHaptics => launch(open_hd(&config)?, config),
         BackendKind::ForceDimension => launch(open_dhd(&config)?, config),
+        BackendKind::Crtk => launch(open_crtk(&config)?, config),
     }
 }
 
@@ -281,6 +305,13 @@ fn launch<D: SessionDevice>(
     let guard = Guard::new(stop.clone(), config.signals)?;
     let (log_tx, log_rx) = rtrb::RingBuffer::new(LOG_CAPACITY);
     let header = log_header(&config, &parts.device, &parts.controller, &supervisor);
+    let path_vertices = {
+        let path = parts.controller.field().path();
+        let n = 400;
+        (0..=n)
+            .map(|i| path.point(path.length() * i as f64 / n as f64))
+            .collect::<Vec<_>>()
+    };
     let writer = vguide_log::spawn_writer(&config.log, log_rx, header.clone())?;
     let (command_tx, command_rx) = rtrb::RingBuffer::new(COMMAND_CAPACITY);
     let snapshot = Arc::new(Snapshot::default());
@@ -323,7 +354,17 @@ fn launch<D: SessionDevice>(
             what: "starting the servo thread".into(),
             source,
         })?;
+    let ros_state = match &config.ros_state {
+        Some(c) => Some(StatePublisher::start(
+            c,
+            snapshot.clone(),
+            path_vertices,
+            "base",
+        )?),
+        None => None,
+    };
     Ok(SessionHandle {
+        ros_state,
         snapshot,
         commands: Mutex::new(command_tx),
         stop,
@@ -451,8 +492,11 @@ impl SessionHandle {
     }
 
     /// Waits for the session to end, closes the log and reports.
-    pub fn wait(self) -> Result<SessionReport, SessionError> {
+    pub fn wait(mut self) -> Result<SessionReport, SessionError> {
         let joined = self.servo.join();
+        if let Some(p) = self.ros_state.take() {
+            p.finish();
+        }
         let messages = self.writer.finish();
         let (outcome, warnings) = joined.map_err(|_| {
             SessionError::Conflict(format!(

@@ -49,6 +49,8 @@ impl Scenario {
             fault: out.fault.is_some(),
             period_us: self.dt * 1e6,
             compute_us: f64::NAN,
+            sample_age_us: 0.0,
+            rtt_us: f64::NAN,
         }
     }
 }

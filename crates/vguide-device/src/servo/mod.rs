@@ -279,6 +279,11 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
                 period_ns as f64 / 1e3
             },
             compute_us: compute_ns as f64 / 1e3,
+            sample_age_us: now.saturating_sub(self.last_sample_time).as_secs_f64() * 1e6,
+            rtt_us: self
+                .device
+                .round_trip()
+                .map_or(f64::NAN, |d| d.as_secs_f64() * 1e6),
         };
         if !period.is_zero() {
             self.period_hist.record(period_ns);

@@ -45,6 +45,8 @@ pub struct ScenarioConfig {
     pub safety: SafetyTable,
     /// `[session]`: labels for the session's log; ignored by `simulate`.
     pub session: SessionTable,
+    /// `[crtk]`: where a CRTK device is on ROS 2; ignored by other devices.
+    pub crtk: CrtkTable,
     /// Directory that relative file names are resolved against.
     #[serde(skip)]
     pub base_dir: PathBuf,

@@ -433,3 +433,22 @@ impl Default for SessionTable {
         }
     }
 }
+
+/// `[crtk]`: where a CRTK device is on ROS 2 (`vguide run --device crtk`); the
+/// command line's `--namespace` and `--domain` override it. Ignored by other devices.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct CrtkTable {
+    /// DDS domain, 0 to 232. Default 0 (ROS 2's default).
+    pub domain_id: Option<u32>,
+    /// ROS 2 namespace of the device. Default `/arm` (sawSensablePhantom's).
+    pub namespace: Option<String>,
+    /// `reliable` (default, ROS 2's default) or `best_effort`.
+    pub reliability: Option<String>,
+    /// Keep-last history depth, 1 to 1000. Default 10 (ROS 2's default).
+    pub depth: Option<usize>,
+    /// Force only once the device reports `is_homed`. Default true.
+    pub require_homed: Option<bool>,
+    /// How long to wait for the device to appear and enable, s (0.1 to 60). Default 5.
+    pub connect_timeout: Option<f64>,
+}
