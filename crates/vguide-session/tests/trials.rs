@@ -118,6 +118,13 @@ fn marked_trials_are_summarised_with_eq_23_and_the_speed_error() {
     let (t0, t1) = (summary.trials[1].t_start, summary.trials[1].t_end);
     let between: Vec<_> = records.iter().filter(|r| r.t >= t0 && r.t <= t1).collect();
     assert_eq!(own_records.len(), between.len());
-    assert!(own_records.iter().zip(&between).all(|(a, b)| a == *b));
+    // Bit for bit (NaN columns, such as the round trip of a device that has none, too).
+    let bits = |r: &vguide_device::record::TickRecord| r.values().map(f64::to_bits);
+    assert!(
+        own_records
+            .iter()
+            .zip(&between)
+            .all(|(a, b)| bits(a) == bits(b))
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
