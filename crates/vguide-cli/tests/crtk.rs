@@ -645,3 +645,56 @@ fn a_crtk_device_that_is_not_there_is_a_clear_error_and_no_log() {
         text(&out)
     );
 }
+
+#[test]
+fn the_trainer_runs_on_a_crtk_device_and_ends_through_zero_force() {
+    use std::io::{BufRead, BufReader};
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = scratch("serve");
+    let sim = vguide()
+        .args(["crtk-sim", "--domain", "73", "--duration", "6"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out_dir = dir.join("serve");
+    let mut serve = vguide()
+        .args(["serve", "--device", "crtk", "--domain", "73", "--port", "0"])
+        .args(["--realtime", "off", "--out"])
+        .arg(&out_dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    // Kept open to the end: serve prints its closing lines to it.
+    let mut stdout = BufReader::new(serve.stdout.take().unwrap());
+    stdout.read_line(&mut first).unwrap();
+    assert!(
+        first.starts_with("vguide trainer: open http://127.0.0.1:"),
+        "{first}"
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+    // SAFETY: signalling our own child process.
+    unsafe { libc::kill(serve.id() as i32, libc::SIGINT) };
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stdout, &mut rest).unwrap();
+    let status = serve.wait().unwrap();
+    assert!(status.success(), "serve ended with {status}: {rest}");
+    let log = out_dir.join("session-001.mcap");
+    let ticks = records(&log);
+    assert!(
+        ticks.len() > 500,
+        "{} ticks on the CRTK device",
+        ticks.len()
+    );
+    let meta = vguide_log::reader::read_metadata(&log).unwrap();
+    assert_eq!(meta.get("device").map(String::as_str), Some("crtk"));
+    let sim_out = finish(sim, "vguide crtk-sim");
+    let sim_text = String::from_utf8_lossy(&sim_out.stdout).to_string();
+    assert!(sim_text.contains("1 enables"), "{sim_text}");
+    assert!(
+        sim_text.contains("command held at the end [0.0000, 0.0000, 0.0000] N"),
+        "{sim_text}"
+    );
+}

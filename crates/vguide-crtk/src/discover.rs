@@ -29,19 +29,7 @@ pub fn namespace_of(topic: &str) -> Option<String> {
 /// Listens on `domain` for `listen`, then for each CRTK device found up to `listen` more
 /// for its state.
 pub fn discover(domain: u16, listen: Duration) -> Result<Vec<FoundDevice>, CrtkError> {
-    let probe = CrtkConfig::new(
-        domain.into(),
-        "/vguide_discovery",
-        ReliabilityKind::BestEffort,
-        1,
-        false,
-        1.0,
-    )
-    .map_err(|e| CrtkError::Dds {
-        what: "discovery".into(),
-        detail: e.to_string(),
-    })?;
-    let node = RosNode::open(&probe, "vguide_devices")?;
+    let node = RosNode::open(&listener(domain, "/vguide_discovery")?, "vguide_devices")?;
     std::thread::sleep(listen);
     let type_name = OperatingState::dds_type_name();
     let namespaces: BTreeSet<String> = node
@@ -63,8 +51,9 @@ pub fn discover(domain: u16, listen: Duration) -> Result<Vec<FoundDevice>, CrtkE
         .collect()
 }
 
-fn read_state(domain: u16, ns: &str, listen: Duration) -> Result<Option<DeviceState>, CrtkError> {
-    let config = CrtkConfig::new(
+/// A best-effort configuration (it matches any writer) in `ns`.
+fn listener(domain: u16, ns: &str) -> Result<CrtkConfig, CrtkError> {
+    CrtkConfig::new(
         domain.into(),
         ns,
         ReliabilityKind::BestEffort,
@@ -75,8 +64,11 @@ fn read_state(domain: u16, ns: &str, listen: Duration) -> Result<Option<DeviceSt
     .map_err(|e| CrtkError::Dds {
         what: "discovery".into(),
         detail: e.to_string(),
-    })?;
-    let mut node = RosNode::open(&config, "vguide_devices_state")?;
+    })
+}
+
+fn read_state(domain: u16, ns: &str, listen: Duration) -> Result<Option<DeviceState>, CrtkError> {
+    let mut node = RosNode::open(&listener(domain, ns)?, "vguide_devices_state")?;
     let reader = node.reader::<OperatingState>("operating_state")?;
     let end = Instant::now() + listen;
     while Instant::now() < end {

@@ -236,6 +236,18 @@ pub struct OperatingState {
 }
 ros_message!(OperatingState, "crtk_msgs", "OperatingState");
 
+impl OperatingState {
+    /// A state stamped now, homed and not busy (what vguide and `crtk-sim` report).
+    pub fn now(state: &str, frame_id: &str) -> Self {
+        Self {
+            header: Header::now(frame_id),
+            state: state.to_string(),
+            is_homed: true,
+            is_busy: false,
+        }
+    }
+}
+
 /// `crtk_msgs/StringStamped`: `state_command` (`enable`, `disable`, `home`, `pause`,
 /// `resume`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]

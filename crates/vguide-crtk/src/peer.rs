@@ -161,12 +161,9 @@ impl<D: HapticDevice, F: FnMut() -> D> Served<D, F> {
 }
 
 fn publish_state(topics: &Topics, mode: Mode, frame: &str) {
-    let _ = topics.state.publish(OperatingState {
-        header: Header::now(frame),
-        state: mode.name().into(),
-        is_homed: true,
-        is_busy: false,
-    });
+    let _ = topics
+        .state
+        .publish(OperatingState::now(mode.name(), frame));
 }
 
 fn open_topics(node: &mut RosNode) -> Result<Topics, CrtkError> {

@@ -73,12 +73,7 @@ impl Topics {
     }
 
     fn state(&self, state: &str, frame: &str) {
-        let _ = self.state.publish(OperatingState {
-            header: Header::now(frame),
-            state: state.into(),
-            is_homed: true,
-            is_busy: false,
-        });
+        let _ = self.state.publish(OperatingState::now(state, frame));
     }
 
     fn path(&self, vertices: &[Point], frame: &str) {

@@ -1,11 +1,11 @@
 //! # vguide-session
 //!
 //! The real-time session as a library, for every front end (the CLI, the browser trainer,
-//! the ROS 2 bridge, the Python bindings):
+//! the Python bindings):
 //!
 //! - [`config`]: [`SessionOptions`] parsed, then validated once into a [`SessionConfig`]
 //!   (the scenario, a typed `[safety]` table, a `[session]` table of labels);
-//! - [`backend`]: the registry of devices (`sim`, `openhaptics`, `forcedimension`), each
+//! - [`backend`]: the registry of devices (`sim`, `openhaptics`, `forcedimension`, `crtk`), each
 //!   with a typed [`probe`](backend::probe) and a way to open it;
 //! - [`driver`]: the two ways ticks are driven (vguide's deadline loop, a vendor's
 //!   scheduler callback) behind one trait;
@@ -13,7 +13,9 @@
 //!   snapshot, a command channel applied at tick boundaries (bumpless fixture and gain
 //!   changes, pause and resume, trial marks, stop) and a typed [`SessionReport`] at the
 //!   end. The runtime owns the signal handlers, contains panics (zero force, device
-//!   disabled) and runs the MCAP writer.
+//!   disabled) and runs the MCAP writer, and with `ros_state` publishes the session on
+//!   ROS 2;
+//! - [`crtk_sim`]: the simulated device served as a CRTK device (`vguide crtk-sim`).
 //!
 //! ```no_run
 //! use vguide_session::{SessionOptions, start};
