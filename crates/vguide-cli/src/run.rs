@@ -152,6 +152,10 @@ pub struct Args {
     /// are known better than the vendor's rating; the physical bounds still hold.
     #[arg(long)]
     pub unsafe_limits: bool,
+    /// Run a loop the stability check finds unstable (for studying instability on purpose;
+    /// the supervisor still bounds the force).
+    #[arg(long)]
+    pub unchecked: bool,
 }
 
 impl Args {
@@ -174,6 +178,7 @@ impl Args {
             force: self.force,
             stop_on_fault: true,
             unsafe_limits: self.unsafe_limits,
+            unchecked: self.unchecked,
             ..SessionOptions::default()
         })
     }

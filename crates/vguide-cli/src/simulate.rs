@@ -25,6 +25,9 @@ pub struct Args {
     /// Write a CSV larger than 2 GB.
     #[arg(long)]
     pub force: bool,
+    /// Run a loop the stability check finds unstable (for studying instability on purpose).
+    #[arg(long)]
+    pub unchecked: bool,
 }
 
 /// Runs the scenario and writes the CSV (and the plot).
@@ -36,7 +39,13 @@ pub fn run(args: &Args) -> Result<()> {
         }
     };
     let plot = args.plot.as_deref();
-    let sim = vguide_report::run::simulate(&args.config, &args.out, plot, args.force, &show)?;
+    let sim = vguide_report::run::simulate(
+        &args.config,
+        &args.out,
+        plot,
+        (args.force, args.unchecked),
+        &show,
+    )?;
     progress.finish();
     for w in &sim.warnings {
         eprintln!("warning: {w}");

@@ -40,14 +40,6 @@ impl Coupling {
     pub fn free_admittance(&self) -> f64 {
         self.admittance / (1.0 + self.admittance * self.damping)
     }
-
-    /// Colgate's condition for a spring rendered at period `dt_s` on a device with viscous
-    /// damping `device_damping` (N·s/m): `Some(k_r·T/2)` when that exceeds the device's
-    /// damping, so the sampled spring may add energy.
-    pub fn colgate_excess(&self, device_damping: f64, dt_s: f64) -> Option<f64> {
-        let needed = self.stiffness * dt_s / 2.0;
-        (needed > device_damping).then_some(needed)
-    }
 }
 
 /// Parameters of the impedance and active fixtures (paper eqs. 13–15).

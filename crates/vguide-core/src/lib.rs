@@ -18,6 +18,7 @@ pub mod pause;
 pub mod range;
 pub mod registration;
 pub mod speed;
+pub mod stability;
 pub mod tracking;
 
 /// The types most programs need.

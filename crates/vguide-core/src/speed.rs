@@ -42,6 +42,17 @@ pub enum SpeedProfile {
 }
 
 impl SpeedProfile {
+    /// The largest desired speed anywhere, m/s.
+    pub fn max_speed(&self) -> f64 {
+        match self {
+            Self::Constant { speed } => *speed,
+            Self::Sinusoid {
+                mean, amplitude, ..
+            } => mean + amplitude.abs(),
+            Self::Table { v, .. } => v.iter().copied().fold(0.0, f64::max),
+        }
+    }
+
     /// The profile of a path scaled by `k` (see [`Registration`](crate::registration)):
     /// arclengths and speeds both scale, so the motion keeps its timing.
     pub fn scaled(&self, k: f64) -> Self {

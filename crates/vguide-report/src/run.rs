@@ -27,15 +27,20 @@ pub struct Simulation {
 
 /// Reads and validates the scenario at `config`, then (and only then) runs it, writing one
 /// row per tick to `out` and the figure to `plot`; `progress(done, total)` counts ticks.
+/// `force` allows a CSV over the size limit, `unchecked` a loop the stability check finds
+/// unstable.
 pub fn simulate(
     config: &Path,
     out: &Path,
     plot: Option<&Path>,
-    force: bool,
+    (force, unchecked): (bool, bool),
     progress: &dyn Fn(usize, usize),
 ) -> Result<Simulation, ReportError> {
     let mut scenario = ScenarioConfig::from_file(config)
-        .and_then(|c| c.build())
+        .and_then(|mut c| {
+            c.unchecked = unchecked;
+            c.build()
+        })
         .map_err(|source| ReportError::Scenario {
             path: config.to_path_buf(),
             source,

@@ -68,6 +68,8 @@ pub struct SessionOptions {
     /// `--ros-state NAMESPACE`: publish the session's state on ROS 2 under this namespace
     /// (on the CRTK domain).
     pub ros_state: Option<String>,
+    /// `--unchecked`: run a loop the stability check finds unstable.
+    pub unchecked: bool,
 }
 
 /// Longest session accepted without `force`, s.
@@ -95,6 +97,7 @@ impl Default for SessionOptions {
             crtk_namespace: None,
             crtk_domain: None,
             ros_state: None,
+            unchecked: false,
         }
     }
 }
@@ -307,15 +310,27 @@ impl SessionOptions {
                 ),
             });
         }
-        // A simulated session needs every table; a real device only the controller's.
+        // A simulated session needs every table; a real device only the controller's. The
+        // loop's stability is checked below at the session's period, not at sim.dt.
+        scenario.unchecked = true;
         let built = match self.backend {
             BackendKind::Sim => scenario.build().map(drop),
             _ => scenario.build_controller().map(drop),
         };
-        built.map_err(|source| SessionError::Scenario {
+        scenario.unchecked = self.unchecked;
+        let in_scenario = |source| SessionError::Scenario {
             origin: origin.clone(),
             source,
-        })?;
+        };
+        built.map_err(in_scenario)?;
+        let controller = scenario.build_controller().map_err(in_scenario)?;
+        let stability = scenario
+            .check_stability(
+                &controller,
+                1.0 / self.rate_hz,
+                vguide_sim::scenario::PeriodSource::Rate,
+            )
+            .map_err(in_scenario)?;
         let blend = scenario.session.blend;
         check(
             &format!("{origin}: session.blend"),
@@ -337,6 +352,7 @@ impl SessionOptions {
                 })?;
         let (crtk, ros_state) = self.crtk(&scenario, &origin)?;
         let mut warnings = scenario.notes.clone();
+        warnings.extend(stability);
         let period = 1.0 / self.rate_hz;
         if (scenario.sim.dt - period).abs() > 1e-12 {
             warnings.push(format!(

@@ -56,6 +56,9 @@ pub enum SimError {
     /// A guide file could not be used.
     #[error(transparent)]
     Guide(#[from] vguide_demo::DemoError),
+    /// The configured sampled loop is unstable (with the change that fixes it).
+    #[error("{0}")]
+    Unstable(String),
     /// A core object rejected its parameters.
     #[error("{context}: {source}")]
     Core {

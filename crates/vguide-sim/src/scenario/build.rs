@@ -80,15 +80,7 @@ impl ScenarioConfig {
             hand.damping = 1.4 * (hand.stiffness * d.mass).sqrt();
         }
         let mut warnings = self.notes.clone();
-        let coupling = controller.coupling();
-        if controller.fixture().uses_proxy() {
-            if let Some(needed) = coupling.colgate_excess(d.damping, dt) {
-                warnings.push(format!(
-                    "coupling.stiffness = {} N/m sampled at sim.dt = {dt} s is passive on its own only with device.damping above k_r·T/2 = {needed:.3} N·s/m (Colgate); device.damping is {}. The proxy's dissipation may still keep the loop stable: check the energy in the output.",
-                    coupling.stiffness, d.damping
-                ));
-            }
-        }
+        warnings.extend(self.check_stability(&controller, dt, super::PeriodSource::SimDt)?);
         Ok(Scenario {
             dt,
             ticks,

@@ -11,10 +11,12 @@ use crate::error::SimError;
 mod applies;
 mod build;
 mod data;
+mod stability;
 mod tables;
 
 pub use build::*;
 pub use data::*;
+pub use stability::PeriodSource;
 pub use tables::*;
 
 /// A whole scenario file.
@@ -53,6 +55,9 @@ pub struct ScenarioConfig {
     /// Warnings from parsing: keys set that the chosen kinds do not use.
     #[serde(skip)]
     pub notes: Vec<String>,
+    /// `--unchecked`: run a loop the stability check finds unstable (with a warning).
+    #[serde(skip)]
+    pub unchecked: bool,
 }
 
 impl ScenarioConfig {

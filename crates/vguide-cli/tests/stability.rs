@@ -1,0 +1,145 @@
+//! The sampled loop's stability check as a user meets it: silent on every example, a
+//! refusal with the limit for the impedance baseline at k_pf = 150 N·s/m (above m/T =
+//! 60 N·s/m for the Table I device at 1 kHz with one tick of delay), and `--unchecked`
+//! for those who study the instability on purpose.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn vguide() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vguide"))
+}
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vguide-stability-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn no_example_gets_a_warning() {
+    let dir = scratch("examples");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(examples()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        seen += 1;
+        let out = vguide()
+            .args(["simulate", "--quiet", "--config"])
+            .arg(&path)
+            .arg("--out")
+            .arg(dir.join("out.csv"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{}: {err}", path.display());
+        assert!(!err.contains("warning"), "{}: {err}", path.display());
+    }
+    assert!(seen >= 6, "{seen} examples");
+}
+
+fn impedance_at(k_pf: f64, dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(examples().join("impedance.toml")).unwrap();
+    let file = dir.join("impedance.toml");
+    std::fs::write(&file, text.replace("k_pf = 5.0", &format!("k_pf = {k_pf}"))).unwrap();
+    file
+}
+
+#[test]
+fn the_impedance_baseline_above_its_limit_is_refused_with_the_limit() {
+    let dir = scratch("refused");
+    let config = impedance_at(150.0, &dir);
+    let csv = dir.join("out.csv");
+    let out = vguide()
+        .args(["simulate", "--quiet", "--config"])
+        .arg(&config)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("fixture.k_pf = 150 N·s/m"), "{err}");
+    // m/T = 60 N·s/m, a little more with the example's 0.05 N·s/m of device damping.
+    let limit: f64 = err
+        .split("below its limit of ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!((60.0..61.0).contains(&limit), "{limit}");
+    assert!(err.contains("or shorten sim.dt below"), "{err}");
+    assert!(err.contains("--unchecked"), "{err}");
+    assert!(!csv.exists(), "nothing written");
+
+    let run = vguide()
+        .args(["run", "--quiet", "--duration", "0.5", "--config"])
+        .arg(&config)
+        .arg("--log")
+        .arg(dir.join("run.mcap"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(err.contains("or raise --rate above"), "{err}");
+    assert!(!dir.join("run.mcap").exists());
+
+    // Just under the limit it runs, with a warning that the margin is small.
+    let near = impedance_at(55.0, &dir);
+    let out = vguide()
+        .args(["simulate", "--quiet", "--config"])
+        .arg(&near)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("within a quarter of the sampled loop's stability limit"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unchecked_runs_an_unstable_loop_whose_force_stays_saturated_and_finite() {
+    let dir = scratch("unchecked");
+    let config = impedance_at(150.0, &dir);
+    let csv = dir.join("out.csv");
+    let out = vguide()
+        .args(["simulate", "--quiet", "--unchecked", "--config"])
+        .arg(&config)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning: --unchecked: the sampled loop is unstable"),
+        "{err}"
+    );
+    let mut reader = csv::Reader::from_path(&csv).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (fx, fy, fz) = (col("fcm_x"), col("fcm_y"), col("fcm_z"));
+    let mut top: f64 = 0.0;
+    for row in reader.records() {
+        let row = row.unwrap();
+        let f: Vec<f64> = [fx, fy, fz]
+            .iter()
+            .map(|&i| row[i].parse().unwrap())
+            .collect();
+        let n = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        assert!(n.is_finite());
+        top = top.max(n);
+    }
+    // It chatters up to the device's 3.3 N limit and never beyond.
+    assert!(top <= 3.3 + 1e-9 && top > 1.0, "{top}");
+}
