@@ -60,6 +60,23 @@ pub(crate) fn finite(name: &'static str, value: f64) -> CoreResult<f64> {
     in_range(name, value, Range::Finite)
 }
 
+/// Checks that `value` is finite, not below `lo` (above it where `lo` is excluded) and at
+/// most `hi`; `range` says so in words (`"> 0 and <= 1e7"`).
+pub(crate) fn bounded(
+    name: &'static str,
+    value: f64,
+    (lo, lo_included): (f64, bool),
+    hi: f64,
+    range: &'static str,
+) -> CoreResult<f64> {
+    let above = if lo_included { value >= lo } else { value > lo };
+    if value.is_finite() && above && value <= hi {
+        Ok(value)
+    } else {
+        Err(CoreError::OutOfRange { name, value, range })
+    }
+}
+
 /// Checks that `value` is in (0, 1].
 pub(crate) fn unit_interval(name: &'static str, value: f64) -> CoreResult<f64> {
     in_range(name, value, Range::UnitInterval)

@@ -1,7 +1,7 @@
 //! Virtual fixtures (method §3–§4 (docs/method.md)): each maps the field, the coupling force on the proxy and
 //! the last proxy speed to a proxy admittance law, or (baselines) to a device force.
 
-use crate::error::{CoreError, CoreResult, non_negative, positive};
+use crate::error::{CoreError, CoreResult, bounded, non_negative, positive};
 use crate::field::FieldSample;
 use crate::path::Vector;
 
@@ -29,10 +29,36 @@ impl Coupling {
 
     /// Checks every gain's range.
     pub fn validate(&self) -> CoreResult<()> {
-        positive("stiffness", self.stiffness)?;
-        non_negative("damping", self.damping)?;
-        positive("admittance", self.admittance)?;
-        non_negative("coupling_damping", self.coupling_damping)?;
+        // Physical bounds for a hand-held device; inside them the stability check's
+        // eigenvalues are well conditioned.
+        bounded(
+            "stiffness",
+            self.stiffness,
+            (0.0, false),
+            1e7,
+            "> 0 and <= 1e7 N/m",
+        )?;
+        bounded(
+            "damping",
+            self.damping,
+            (0.0, true),
+            1e4,
+            ">= 0 and <= 1e4 N·s/m",
+        )?;
+        bounded(
+            "admittance",
+            self.admittance,
+            (0.0, false),
+            1e4,
+            "> 0 and <= 1e4 m/(N·s)",
+        )?;
+        bounded(
+            "coupling_damping",
+            self.coupling_damping,
+            (0.0, true),
+            1e3,
+            ">= 0 and <= 1e3 N·s/m",
+        )?;
         Ok(())
     }
 
@@ -56,7 +82,7 @@ pub struct SpeedLoopParams {
 impl SpeedLoopParams {
     /// Checks `k_pf >= 0` and `f_push` finite and `>= 0`.
     pub fn validate(&self) -> CoreResult<()> {
-        non_negative("k_pf", self.k_pf)?;
+        bounded("k_pf", self.k_pf, (0.0, true), 1e4, ">= 0 and <= 1e4 N·s/m")?;
         non_negative("f_push", self.f_push)?;
         Ok(())
     }

@@ -90,7 +90,8 @@ impl SampledDevice {
             } => {
                 let a = t * stiffness * admittance;
                 let c = a / (1.0 + a);
-                let on_e = stiffness * (c - 1.0) + coupling_damping * c / t;
+                // k_r (c − 1) written as −k_r / (1 + a): exact for any stiffness.
+                let on_e = -stiffness / (1.0 + a) + coupling_damping * c / t;
                 let f = [0, 1, 2, 3].map(|i| on_e * seen_e[i] - coupling_damping * seen_v[i]);
                 (f, seen_e.map(|e| c * e))
             }
@@ -108,13 +109,21 @@ impl SampledDevice {
         Matrix4::from_rows(&[v_row.into(), e_row.into(), dx_row.into(), unit(0).into()])
     }
 
-    /// The spectral radius of the one-tick map.
+    /// The spectral radius of the one-tick map; infinite where the map is not finite or
+    /// its eigenvalues do not converge (the check then refuses, never hangs).
     pub fn spectral_radius(&self, feedback: AxisFeedback) -> f64 {
-        self.one_tick_map(feedback)
-            .complex_eigenvalues()
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max)
+        let map = self.one_tick_map(feedback);
+        if !map.iter().all(|v| v.is_finite()) {
+            return f64::INFINITY;
+        }
+        match nalgebra::linalg::Schur::try_new(map, f64::EPSILON, 10_000) {
+            Some(schur) => schur.complex_eigenvalues().iter().map(|l| l.norm()).fold(
+                0.0,
+                // NaN counts as unbounded (f64::max would drop it).
+                |a, n| if n.is_nan() { f64::INFINITY } else { a.max(n) },
+            ),
+            None => f64::INFINITY,
+        }
     }
 }
 
@@ -124,9 +133,13 @@ pub const UNSTABLE_ABOVE: f64 = 1.0 + 1e-9;
 /// The largest `x` in `(lo, hi]` for which `stable(x)` holds, where it holds at `lo` and
 /// fails at `hi` (bisection to a relative 1e-6).
 pub fn largest_stable(lo: f64, hi: f64, stable: impl Fn(f64) -> bool) -> f64 {
-    let (mut lo, mut hi) = (lo, hi);
-    while (hi - lo) > 1e-6 * hi.abs().max(1e-300) {
-        let mid = 0.5 * (lo + hi);
+    let (mut lo, mut hi) = (lo, hi.min(f64::MAX));
+    // 2 000 halvings take any finite interval to its last bit.
+    for _ in 0..2000 {
+        if (hi - lo) <= 1e-6 * hi.abs().max(1e-300) {
+            break;
+        }
+        let mid = lo + 0.5 * (hi - lo);
         if stable(mid) {
             lo = mid;
         } else {
@@ -384,5 +397,24 @@ mod tests {
                 "k_r {k_r} at {t} s: {a:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_radius_is_right_at_the_corners_of_the_validated_ranges() {
+        // λ² − λ + kT/m = 0 with kT/m = 1e4 · 0.1 / 1e-3 = 1e6: |λ| = 1000.
+        let d = SampledDevice {
+            mass_kg: 1e-3,
+            damping_n_s_per_m: 0.0,
+            period_s: 0.1,
+            delay_ticks: 1,
+        };
+        let r = d.spectral_radius(AxisFeedback::Velocity { gain: 1e4 });
+        assert!((r - 1000.0).abs() < 1e-6 * 1000.0, "{r}");
+        let stiff = AxisFeedback::Proxy {
+            admittance: 1e4,
+            stiffness: 1e7,
+            coupling_damping: 1e3,
+        };
+        assert!(d.spectral_radius(stiff).is_finite());
     }
 }

@@ -13,6 +13,7 @@ pub mod bumpless;
 pub mod clock;
 pub mod command;
 pub mod device;
+pub mod passivity;
 pub mod probe;
 pub mod record;
 pub mod rt;

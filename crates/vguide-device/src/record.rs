@@ -24,7 +24,7 @@ const fn col(name: &'static str, unit: &'static str, description: &'static str) 
 }
 
 /// Number of columns.
-pub const COLUMN_COUNT: usize = 33;
+pub const COLUMN_COUNT: usize = 35;
 
 /// Every column, in order.
 pub const COLUMNS: [Column; COLUMN_COUNT] = [
@@ -89,6 +89,16 @@ pub const COLUMNS: [Column; COLUMN_COUNT] = [
         "us",
         "newest round trip of a force command over the device's link (NaN where not measured)",
     ),
+    col(
+        "e_obs",
+        "J",
+        "passivity observer: energy the device has put into the controller (negative: the loop generated energy)",
+    ),
+    col(
+        "pc_damping",
+        "N*s/m",
+        "passivity controller's damping this tick (0 when it did not act)",
+    ),
 ];
 
 /// One servo tick.
@@ -128,6 +138,10 @@ pub struct TickRecord {
     pub sample_age_us: f64,
     /// Newest round trip of a force command, µs (NaN where not measured).
     pub rtt_us: f64,
+    /// The passivity observer's energy, J.
+    pub e_obs: f64,
+    /// The passivity controller's damping, N·s/m.
+    pub pc_damping: f64,
 }
 
 impl Default for TickRecord {
@@ -176,6 +190,8 @@ impl TickRecord {
             self.compute_us,
             self.sample_age_us,
             self.rtt_us,
+            self.e_obs,
+            self.pc_damping,
         ]);
         out
     }
@@ -201,6 +217,8 @@ impl TickRecord {
             compute_us: v[30],
             sample_age_us: v[31],
             rtt_us: v[32],
+            e_obs: v[33],
+            pc_damping: v[34],
         }
     }
 }
@@ -234,6 +252,8 @@ mod tests {
             compute_us: f64::NAN,
             sample_age_us: 120.0,
             rtt_us: 850.0,
+            e_obs: -0.25,
+            pc_damping: 3.0,
         };
         let v = r.values();
         assert_eq!(v[column_index("speed").unwrap()], 0.5);
@@ -243,6 +263,8 @@ mod tests {
         assert_eq!(v[column_index("saturated").unwrap()], 1.0);
         assert_eq!(v[column_index("sample_age_us").unwrap()], 120.0);
         assert_eq!(v[column_index("rtt_us").unwrap()], 850.0);
+        assert_eq!(v[column_index("e_obs").unwrap()], -0.25);
+        assert_eq!(v[column_index("pc_damping").unwrap()], 3.0);
         let back = TickRecord::from_values(&v);
         assert!(back.compute_us.is_nan());
         assert_eq!(

@@ -39,6 +39,11 @@ pub struct SafetyConfig {
     /// How far outside the device's workspace the tool may go before force is cut, m.
     /// Default 0.01.
     pub workspace_margin_m: f64,
+    /// The passivity layer: observe the port's energy, or also damp what the loop
+    /// generated. Default observe.
+    pub passivity: crate::passivity::PassivityMode,
+    /// The passivity controller's damping bound, N·s/m. Default 5.
+    pub max_pc_damping: f64,
 }
 
 impl Default for SafetyConfig {
@@ -56,6 +61,8 @@ impl Default for SafetyConfig {
             timing_window_s: 0.25,
             continuous_window_s: 2.0,
             workspace_margin_m: 0.01,
+            passivity: crate::passivity::PassivityMode::Observe,
+            max_pc_damping: 5.0,
         }
     }
 }
@@ -78,7 +85,12 @@ impl SafetyConfig {
         let two_ticks_ms = 2000.0 / rate_hz;
         // Ranges that make physical sense for a hand-held haptic device: a limit can be
         // tightened, never switched off (1e308 is refused, not taken as "no limit").
-        let checks: [(&'static str, f64, Range); 12] = [
+        let checks: [(&'static str, f64, Range); 13] = [
+            (
+                "max_pc_damping",
+                self.max_pc_damping,
+                Range::Closed(0.0, 100.0),
+            ),
             ("max_force", self.max_force_n, Range::Closed(0.01, 50.0)),
             (
                 "max_force_rate",
@@ -171,6 +183,10 @@ pub struct SafetyTable {
     pub workspace_margin: Option<f64>,
     /// s.
     pub timing_window: Option<f64>,
+    /// `observe` or `control`.
+    pub passivity: Option<crate::passivity::PassivityMode>,
+    /// N·s/m.
+    pub max_pc_damping: Option<f64>,
 }
 
 impl SafetyTable {
@@ -190,6 +206,8 @@ impl SafetyTable {
             continuous_window_s: self.continuous_window.unwrap_or(d.continuous_window_s),
             workspace_margin_m: self.workspace_margin.unwrap_or(d.workspace_margin_m),
             timing_window_s: self.timing_window.unwrap_or(d.timing_window_s),
+            passivity: self.passivity.unwrap_or(d.passivity),
+            max_pc_damping: self.max_pc_damping.unwrap_or(d.max_pc_damping),
         };
         config.validate(rate_hz)?;
         Ok(config)
@@ -215,6 +233,8 @@ mod tests {
             continuous_window: Some(1.0),
             workspace_margin: Some(0.005),
             timing_window: Some(0.5),
+            passivity: Some(crate::passivity::PassivityMode::Control),
+            max_pc_damping: Some(2.0),
         };
         let c = table.to_config(1000.0).unwrap();
         let got = (
@@ -231,6 +251,8 @@ mod tests {
             c.workspace_margin_m,
             c.timing_window_s,
         );
+        assert_eq!(c.passivity, crate::passivity::PassivityMode::Control);
+        assert_eq!(c.max_pc_damping, 2.0);
         assert_eq!(
             got,
             (

@@ -8,8 +8,8 @@ use vguide_sim::{COLUMNS, Record, ScenarioConfig};
 
 use crate::error::{ReportError, io};
 
-/// CSV bytes per tick (31 columns), measured.
-pub const CSV_BYTES_PER_TICK: f64 = 560.0;
+/// CSV bytes per tick (35 columns): 418 to 541 measured on the examples, with a margin.
+pub const CSV_BYTES_PER_TICK: f64 = 600.0;
 /// Largest CSV written without `force`, bytes.
 pub const MAX_UNFORCED_CSV_BYTES: f64 = 2e9;
 

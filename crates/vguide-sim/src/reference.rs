@@ -108,6 +108,11 @@ impl OneDof {
             device,
             input,
             warnings: Vec::new(),
+            passivity: vguide_device::passivity::PassivityObserver::new(
+                vguide_device::passivity::PassivityMode::Observe,
+                0.0,
+            ),
+            force_limit_n: self.max_force,
         }
     }
 

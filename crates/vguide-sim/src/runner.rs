@@ -32,14 +32,21 @@ impl Scenario {
         let fh = self
             .input
             .force(t, &master.position, self.controller.field().path());
-        self.device.step(&(out.force + fh), self.dt, self.substeps);
+        let port = self.passivity.step(
+            &master.position,
+            &master.velocity,
+            out.force,
+            self.dt,
+            self.force_limit_n,
+        );
+        self.device.step(&(port.force + fh), self.dt, self.substeps);
         Record {
             t,
             xm: master.position,
             vm: master.velocity,
             xp: out.proxy_position,
             vp: out.proxy_velocity,
-            fcm: out.force,
+            fcm: port.force,
             f_requested: out.force,
             fh,
             s: out.field.s,
@@ -51,6 +58,8 @@ impl Scenario {
             compute_us: f64::NAN,
             sample_age_us: 0.0,
             rtt_us: f64::NAN,
+            e_obs: port.energy_j,
+            pc_damping: port.damping,
         }
     }
 }

@@ -44,6 +44,11 @@ fn passive_fixture_holds_the_tangent_follower_on_a_circle_at_the_fixed_point_spe
         .unwrap(),
         input: HandInput::tangent(hand, 0.0, TrackingConfig::default()).unwrap(),
         warnings: Vec::new(),
+        passivity: vguide_device::passivity::PassivityObserver::new(
+            vguide_device::passivity::PassivityMode::Observe,
+            0.0,
+        ),
+        force_limit_n: 1e9,
     };
     let records = scenario.run_to_vec();
 

@@ -50,6 +50,11 @@ fn scenario(case: &Case, duration: f64) -> Scenario {
         .unwrap(),
         input: HandInput::None,
         warnings: Vec::new(),
+        passivity: vguide_device::passivity::PassivityObserver::new(
+            vguide_device::passivity::PassivityMode::Observe,
+            0.0,
+        ),
+        force_limit_n: 1e9,
     }
 }
 

@@ -18,6 +18,7 @@ use crate::bumpless::Bumpless;
 use crate::clock::Clock;
 use crate::command::LoopCommand;
 use crate::device::{DeviceError, HapticDevice};
+use crate::passivity::PassivityObserver;
 use crate::probe::ForceCell;
 pub use crate::record::TickRecord;
 use crate::snapshot::Snapshot;
@@ -42,6 +43,7 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     snapshot: Arc<Snapshot>,
     commands: Option<rtrb::Consumer<LoopCommand>>,
     bumpless: Bumpless,
+    passivity: PassivityObserver,
     hand_force: Option<Arc<ForceCell>>,
     period_hist: Histogram,
     compute_hist: Histogram,
@@ -67,7 +69,12 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         config: LoopConfig,
     ) -> Self {
         let start = clock.now();
+        let passivity = PassivityObserver::new(
+            supervisor.config().passivity,
+            supervisor.config().max_pc_damping,
+        );
         Self {
+            passivity,
             device,
             controller,
             supervisor,
@@ -149,6 +156,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
                 LoopCommand::ResetFault => {
                     self.controller.reset();
                     self.supervisor.reset();
+                    self.passivity.clear();
                     self.bumpless.clear();
                 }
                 LoopCommand::TrialStart(_) | LoopCommand::TrialEnd(_) => {}
@@ -250,7 +258,21 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         if decision.engaged_now {
             self.emit(LogEvent::Engaged { t });
         }
-        if let Err(e) = self.device.command_force(decision.force) {
+        // The passivity layer acts on what the supervisor lets through; a fault's zero
+        // stays zero.
+        let port = self.passivity.step(
+            &master.position,
+            &master.velocity,
+            decision.force,
+            dt,
+            self.supervisor.force_limit(),
+        );
+        let force = if self.supervisor.fault().is_some() {
+            Vector::zeros()
+        } else {
+            port.force
+        };
+        if let Err(e) = self.device.command_force(force) {
             self.device_error(&e, t);
         }
         let compute = self.clock.now().saturating_sub(now);
@@ -262,7 +284,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             vm: master.velocity,
             xp: out.proxy_position,
             vp: out.proxy_velocity,
-            fcm: decision.force,
+            fcm: force,
             f_requested: requested,
             fh: self
                 .hand_force
@@ -284,6 +306,8 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
                 .device
                 .round_trip()
                 .map_or(f64::NAN, |d| d.as_secs_f64() * 1e6),
+            e_obs: port.energy_j,
+            pc_damping: port.damping,
         };
         if !period.is_zero() {
             self.period_hist.record(period_ns);

@@ -33,6 +33,11 @@ pub struct Scenario {
     pub input: HandInput,
     /// Warnings found while validating (not errors).
     pub warnings: Vec<String>,
+    /// The passivity layer at the device port (`[safety] passivity`): observes, or also
+    /// damps what the loop generated.
+    pub passivity: vguide_device::passivity::PassivityObserver,
+    /// The force limit the passivity controller's output is saturated to, N.
+    pub force_limit_n: f64,
 }
 
 impl ScenarioConfig {
@@ -81,6 +86,16 @@ impl ScenarioConfig {
         }
         let mut warnings = self.notes.clone();
         warnings.extend(self.check_stability(&controller, dt, super::PeriodSource::SimDt)?);
+        let safety = vguide_device::safety::SafetyConfig::default();
+        let passivity = vguide_device::passivity::PassivityObserver::new(
+            self.safety.passivity.unwrap_or(safety.passivity),
+            crate::error::check_within(
+                "safety.max_pc_damping",
+                self.safety.max_pc_damping.unwrap_or(safety.max_pc_damping),
+                0.0,
+                100.0,
+            )?,
+        );
         Ok(Scenario {
             dt,
             ticks,
@@ -89,6 +104,8 @@ impl ScenarioConfig {
             device,
             input,
             warnings,
+            passivity,
+            force_limit_n: self.device.max_force,
         })
     }
 

@@ -34,8 +34,13 @@ impl ScenarioConfig {
         source: PeriodSource,
     ) -> Result<Option<String>, SimError> {
         let device = SampledDevice {
-            mass_kg: self.device.mass,
-            damping_n_s_per_m: self.device.damping,
+            mass_kg: crate::error::check_within("device.mass", self.device.mass, 1e-3, 100.0)?,
+            damping_n_s_per_m: crate::error::check_within(
+                "device.damping",
+                self.device.damping,
+                0.0,
+                1e3,
+            )?,
             period_s,
             delay_ticks: 1,
         };
