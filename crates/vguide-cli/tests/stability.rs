@@ -30,18 +30,25 @@ fn no_example_gets_a_warning() {
             continue;
         }
         seen += 1;
-        let out = vguide()
-            .args(["simulate", "--quiet", "--config"])
-            .arg(&path)
-            .arg("--out")
-            .arg(dir.join("out.csv"))
-            .output()
-            .unwrap();
+        let out = simulate(&path, &dir.join("out.csv"), &[]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{}: {err}", path.display());
         assert!(!err.contains("warning"), "{}: {err}", path.display());
     }
     assert!(seen >= 6, "{seen} examples");
+}
+
+/// `vguide simulate --quiet [extra] --config CONFIG --out CSV`.
+fn simulate(config: &Path, csv: &Path, extra: &[&str]) -> std::process::Output {
+    vguide()
+        .args(["simulate", "--quiet"])
+        .args(extra)
+        .arg("--config")
+        .arg(config)
+        .arg("--out")
+        .arg(csv)
+        .output()
+        .unwrap()
 }
 
 fn impedance_at(k_pf: f64, dir: &Path) -> PathBuf {
@@ -56,13 +63,7 @@ fn the_impedance_baseline_above_its_limit_is_refused_with_the_limit() {
     let dir = scratch("refused");
     let config = impedance_at(150.0, &dir);
     let csv = dir.join("out.csv");
-    let out = vguide()
-        .args(["simulate", "--quiet", "--config"])
-        .arg(&config)
-        .arg("--out")
-        .arg(&csv)
-        .output()
-        .unwrap();
+    let out = simulate(&config, &csv, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("fixture.k_pf = 150 N·s/m"), "{err}");
@@ -92,13 +93,7 @@ fn the_impedance_baseline_above_its_limit_is_refused_with_the_limit() {
 
     // Just under the limit it runs, with a warning that the margin is small.
     let near = impedance_at(55.0, &dir);
-    let out = vguide()
-        .args(["simulate", "--quiet", "--config"])
-        .arg(&near)
-        .arg("--out")
-        .arg(&csv)
-        .output()
-        .unwrap();
+    let out = simulate(&near, &csv, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
@@ -112,13 +107,7 @@ fn unchecked_runs_an_unstable_loop_whose_force_stays_saturated_and_finite() {
     let dir = scratch("unchecked");
     let config = impedance_at(150.0, &dir);
     let csv = dir.join("out.csv");
-    let out = vguide()
-        .args(["simulate", "--quiet", "--unchecked", "--config"])
-        .arg(&config)
-        .arg("--out")
-        .arg(&csv)
-        .output()
-        .unwrap();
+    let out = simulate(&config, &csv, &["--unchecked"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(

@@ -13,6 +13,7 @@ pub mod device;
 pub mod discover;
 pub mod error;
 pub mod link;
+mod link_thread;
 pub mod msg;
 pub mod node;
 pub mod peer;

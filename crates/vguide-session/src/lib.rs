@@ -35,6 +35,7 @@ pub mod crtk_sim;
 pub mod driver;
 pub mod error;
 pub mod guard;
+mod open;
 pub mod report;
 pub mod runtime;
 

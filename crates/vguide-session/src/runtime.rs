@@ -10,9 +10,7 @@ use std::time::Duration;
 
 use serde_json::json;
 use vguide_core::path::Curve;
-use vguide_crtk::CrtkDevice;
 use vguide_crtk::state::StatePublisher;
-use vguide_device::clock::MonotonicClock;
 use vguide_device::command::LoopCommand;
 use vguide_device::device::{Capabilities, HapticDevice};
 use vguide_device::probe::VectorCell;
@@ -22,15 +20,13 @@ use vguide_device::snapshot::Snapshot;
 use vguide_device::supervisor::Supervisor;
 use vguide_log::{LogHeader, WriterHandle};
 use vguide_sim::ScenarioConfig;
-use vguide_sim::realtime::SimulatedDevice;
-use vguide_vendor::forcedimension::{DhdApi, DhdDevice};
-use vguide_vendor::openhaptics::{HdApi, HdDevice};
 
 use crate::backend::BackendKind;
 use crate::config::SessionConfig;
 use crate::driver::SessionDevice;
 use crate::error::SessionError;
 use crate::guard::{self, Guard};
+use crate::open::{Parts, open_crtk, open_dhd, open_hd, open_sim, spin_clock};
 use crate::report::SessionReport;
 
 /// Room for commands between two ticks.
@@ -55,133 +51,6 @@ pub struct SessionHandle {
     pointer: Option<Arc<VectorCell>>,
     ros_state: Option<StatePublisher>,
     _guard: Guard,
-}
-
-fn spin_clock() -> MonotonicClock {
-    MonotonicClock {
-        spin: Duration::from_micros(50),
-    }
-}
-
-/// The parts a session starts from, for a device of type `D`.
-struct Parts<D> {
-    device: D,
-    controller: vguide_core::controller::Controller,
-    hand_force: Option<Arc<vguide_device::probe::ForceCell>>,
-    pointer: Option<Arc<VectorCell>>,
-    notes: Vec<String>,
-}
-
-fn open_sim(
-    config: &SessionConfig,
-) -> Result<Parts<SimulatedDevice<MonotonicClock>>, SessionError> {
-    let scenario = build(config)?;
-    let path = scenario.controller.field().path().clone();
-    let device = SimulatedDevice::new(
-        scenario.device,
-        scenario.input,
-        path,
-        spin_clock(),
-        config.scenario.device.max_force,
-    );
-    Ok(Parts {
-        hand_force: Some(device.hand_force()),
-        pointer: device.pointer(),
-        device,
-        controller: scenario.controller,
-        notes: Vec::new(),
-    })
-}
-
-fn open_hd(config: &SessionConfig) -> Result<Parts<HdDevice>, SessionError> {
-    let controller = build_controller(config)?;
-    let api = HdApi::load(config.lib.as_deref())?;
-    let note = format!(
-        "openhaptics: {} (found by {})",
-        api.path.display(),
-        api.found_by
-    );
-    Ok(Parts {
-        device: HdDevice::open(api, None)?,
-        controller,
-        hand_force: None,
-        pointer: None,
-        notes: vec![note],
-    })
-}
-
-fn open_dhd(config: &SessionConfig) -> Result<Parts<DhdDevice>, SessionError> {
-    let controller = build_controller(config)?;
-    let api = DhdApi::load(config.lib.as_deref())?;
-    let mut notes = vec![format!(
-        "forcedimension: {} (found by {})",
-        api.path.display(),
-        api.found_by
-    )];
-    // The firmware watchdog cuts force if vguide stops commanding it for 4 periods.
-    let device = DhdDevice::open(api, 0, Some(4.0 / config.rate_hz))?;
-    let info = device.info();
-    notes.push(format!(
-        "forcedimension: {} (type {}); ratings: {}; firmware watchdog: {}",
-        info.name,
-        info.system_type,
-        info.ratings_source,
-        info.watchdog_s
-            .map_or("not available in this SDK".to_string(), |w| format!(
-                "{:.2} ms",
-                w * 1e3
-            ))
-    ));
-    Ok(Parts {
-        device,
-        controller,
-        hand_force: None,
-        pointer: None,
-        notes,
-    })
-}
-
-fn open_crtk(config: &SessionConfig) -> Result<Parts<CrtkDevice>, SessionError> {
-    let controller = build_controller(config)?;
-    let c = &config.crtk;
-    let note = format!(
-        "crtk: {} on DDS domain {} ({}, depth {}); watchdog {} ms on measured_cp",
-        c.namespace(),
-        c.domain_id(),
-        c.reliability().name(),
-        c.depth(),
-        config.safety.watchdog_ms
-    );
-    Ok(Parts {
-        device: CrtkDevice::connect(c)?,
-        controller,
-        hand_force: None,
-        pointer: None,
-        notes: vec![note],
-    })
-}
-
-fn build(config: &SessionConfig) -> Result<vguide_sim::Scenario, SessionError> {
-    config
-        .scenario
-        .build()
-        .map_err(|source| SessionError::Scenario {
-            origin: config.origin.clone(),
-            source,
-        })
-}
-
-/// The controller alone, for a real device: no simulated device is built.
-fn build_controller(
-    config: &SessionConfig,
-) -> Result<vguide_core::controller::Controller, SessionError> {
-    config
-        .scenario
-        .build_controller()
-        .map_err(|source| SessionError::Scenario {
-            origin: config.origin.clone(),
-            source,
-        })
 }
 
 /// What the user should know when `[safety] max_force` is above the device's rating: it is
