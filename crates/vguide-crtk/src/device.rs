@@ -69,11 +69,7 @@ impl CrtkDevice {
 
     /// Counts over the link's life so far.
     pub fn stats(&self) -> LinkStats {
-        self.shared
-            .stats
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clone()
+        self.shared.stats().clone()
     }
 
     /// The device's last reported state.

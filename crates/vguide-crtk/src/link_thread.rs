@@ -69,6 +69,11 @@ impl Default for Shared {
 }
 
 impl Shared {
+    /// The link's counts, locked (a panicked holder leaves them as they were).
+    pub(crate) fn stats(&self) -> std::sync::MutexGuard<'_, LinkStats> {
+        self.stats.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     pub(crate) fn store_state(&self, s: &DeviceState) {
         let code = STATES
             .iter()
@@ -167,7 +172,7 @@ impl Link {
     pub(crate) fn poll(&mut self) {
         let now = self.clock.now();
         let shared = self.shared.clone();
-        let mut stats = shared.stats.lock().unwrap_or_else(|e| e.into_inner());
+        let mut stats = shared.stats();
         let [cp, cv, st, sp] = &self.topics;
         let mut newest = None;
         drain(
@@ -239,7 +244,7 @@ impl Link {
             },
         };
         let ok = self.servo_cf.publish(msg).is_ok();
-        let mut stats = self.shared.stats.lock().unwrap_or_else(|e| e.into_inner());
+        let mut stats = self.shared.stats();
         stats.commands += 1;
         stats.write_failures += u64::from(!ok);
     }
@@ -250,7 +255,7 @@ impl Link {
             string: command.to_string(),
         };
         if self.state_command.publish(msg).is_err() {
-            let mut stats = self.shared.stats.lock().unwrap_or_else(|e| e.into_inner());
+            let mut stats = self.shared.stats();
             stats.write_failures += 1;
         }
     }
@@ -328,11 +333,7 @@ impl Link {
             }
             if !silenced && self.clock.now().saturating_sub(last_command) > SILENCE {
                 self.publish_force(Vector::zeros());
-                self.shared
-                    .stats
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .silences += 1;
+                self.shared.stats().silences += 1;
                 silenced = true;
             }
             self.poll();

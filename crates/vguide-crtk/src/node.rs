@@ -44,6 +44,19 @@ impl RosNode {
         &self.context
     }
 
+    /// The error for `what` on `<namespace>/<base>`.
+    fn dds_error(
+        &self,
+        what: &str,
+        base: &str,
+    ) -> impl Fn(ros2_client::CreateError) -> CrtkError + use<> {
+        let what = format!("{what} {}/{base}", self.config.namespace());
+        move |e| CrtkError::Dds {
+            what: what.clone(),
+            detail: format!("{e:?}"),
+        }
+    }
+
     fn topic<M: RosMessage>(
         &mut self,
         base: &str,
@@ -51,31 +64,22 @@ impl RosNode {
         let name = self.config.topic(base);
         self.node
             .create_topic(&name, M::type_name(), &self.config.qos())
-            .map_err(|e| CrtkError::Dds {
-                what: format!("creating topic {}/{base}", self.config.namespace()),
-                detail: format!("{e:?}"),
-            })
+            .map_err(self.dds_error("creating topic", base))
     }
 
     /// A reader of `<namespace>/<base>`.
     pub fn reader<M: RosMessage>(&mut self, base: &str) -> Result<Subscription<M>, CrtkError> {
         let topic = self.topic::<M>(base)?;
+        let error = self.dds_error("subscribing to", base);
         self.node
             .create_subscription::<M>(&topic, None)
-            .map_err(|e| CrtkError::Dds {
-                what: format!("subscribing to {}/{base}", self.config.namespace()),
-                detail: format!("{e:?}"),
-            })
+            .map_err(error)
     }
 
     /// A writer of `<namespace>/<base>`.
     pub fn writer<M: RosMessage>(&mut self, base: &str) -> Result<Publisher<M>, CrtkError> {
         let topic = self.topic::<M>(base)?;
-        self.node
-            .create_publisher::<M>(&topic, None)
-            .map_err(|e| CrtkError::Dds {
-                what: format!("publishing {}/{base}", self.config.namespace()),
-                detail: format!("{e:?}"),
-            })
+        let error = self.dds_error("publishing", base);
+        self.node.create_publisher::<M>(&topic, None).map_err(error)
     }
 }
