@@ -7,6 +7,7 @@ use crate::fixture::{Coupling, Fixture};
 use crate::limits::{Fault, ForceLimit, all_finite};
 use crate::path::{Point, Vector};
 use crate::pause::PauseClock;
+use crate::tank::{EnergyTank, StepWork};
 use crate::tracking::{Tracker, TrackingConfig};
 
 /// Where the guidance field is evaluated.
@@ -43,6 +44,8 @@ pub struct TickOutput {
     pub field: FieldSample,
     /// The latched fault, if any.
     pub fault: Option<Fault>,
+    /// What the energy tank holds after the tick, J (NaN without a tank).
+    pub tank_j: f64,
 }
 
 /// The complete per-tick controller: field + fixture + proxy + limits.
@@ -72,6 +75,7 @@ pub struct Controller {
     proxy_speed_estimate: f64,
     /// Cutoff of the first-order low-pass on `v̂_p`, Hz (0: the raw last-tick speed).
     speed_filter_hz: f64,
+    tank: Option<EnergyTank>,
     fault: Option<Fault>,
 }
 
@@ -98,6 +102,7 @@ impl Controller {
             proxy: None,
             proxy_speed_estimate: 0.0,
             speed_filter_hz: 0.0,
+            tank: None,
             fault: None,
         })
     }
@@ -139,6 +144,22 @@ impl Controller {
     pub fn set_speed_filter(&mut self, cutoff_hz: f64) -> CoreResult<()> {
         self.speed_filter_hz = crate::error::non_negative("speed_filter_hz", cutoff_hz)?;
         Ok(())
+    }
+
+    /// Meters the proxy's push through an energy tank (`None`: unbounded, as in the
+    /// paper). The tank limits only the velocity bias of the active fixture; the other
+    /// fixtures have none and only fill it.
+    pub fn set_energy_tank(&mut self, tank: Option<EnergyTank>) {
+        self.tank = tank;
+    }
+
+    /// The energy tank, if any.
+    pub fn energy_tank(&self) -> Option<&EnergyTank> {
+        self.tank.as_ref()
+    }
+
+    fn tank_level(&self) -> f64 {
+        self.tank.map_or(f64::NAN, |t| t.level_j())
     }
 
     /// Replaces the fixture after validating it (the proxy state is kept).
@@ -192,6 +213,7 @@ impl Controller {
             proxy_velocity: Vector::zeros(),
             field: self.idle_sample(&position),
             fault: self.fault,
+            tank_j: self.tank_level(),
         }
     }
 
@@ -211,16 +233,18 @@ impl Controller {
     }
 
     /// The semi-implicit proxy update for the tick: `x_p⁺ = x_p + T·ẋ_p(k_r (x_m − x_p⁺))`,
-    /// solved exactly per axis of the frame (δ_d, complement) frozen for the tick. Returns
-    /// the coupling force on the device and the proxy's new position and velocity.
+    /// solved exactly per axis of the frame (δ_d, complement) frozen for the tick, with the
+    /// velocity bias scaled by the energy tank where there is one. Returns the coupling
+    /// force on the device, the proxy's new position and velocity, and the work the step
+    /// did through the coupling (J).
     fn proxy_step(
         &self,
         master: &MasterSample,
         x_p: &Point,
         field: &FieldSample,
         dt_s: f64,
-    ) -> (Vector, Point, Vector) {
-        let k_r = self.coupling.stiffness;
+    ) -> (Vector, Point, Vector, f64) {
+        let (k_r, b_c) = (self.coupling.stiffness, self.coupling.coupling_damping);
         let stretch = master.position - x_p;
         let law = self
             .fixture
@@ -240,13 +264,25 @@ impl Controller {
         let e_perp = stretch - d * e_par;
         let a_par = dt_s * k_r * law.parallel_gain;
         let a_perp = dt_s * k_r * law.perpendicular_gain;
-        let step_par = (a_par * e_par + dt_s * law.parallel_bias) / (1.0 + a_par);
-        let step = d * step_par + e_perp * (a_perp / (1.0 + a_perp));
+        let step_perp = e_perp * (a_perp / (1.0 + a_perp));
+        let v_perp = master.velocity - d * master.velocity.dot(d);
+        let k = k_r + b_c / dt_s;
+        let parallel = StepWork {
+            s0: a_par * e_par / (1.0 + a_par),
+            s1: dt_s * law.parallel_bias / (1.0 + a_par),
+            k,
+            j: k_r * e_par + b_c * master.velocity.dot(d),
+        };
+        let perpendicular_j =
+            k * step_perp.norm_squared() - (e_perp * k_r + v_perp * b_c).dot(&step_perp);
+        let beta = self
+            .tank
+            .map_or(1.0, |t| t.bias_scale(&parallel, perpendicular_j, dt_s));
+        let step = d * (parallel.s0 + beta * parallel.s1) + step_perp;
         let x_next = x_p + step;
         let v_next = step / dt_s;
-        let force = (x_next - master.position) * k_r
-            + (v_next - master.velocity) * self.coupling.coupling_damping;
-        (force, x_next, v_next)
+        let force = (x_next - master.position) * k_r + (v_next - master.velocity) * b_c;
+        (force, x_next, v_next, force.dot(&step))
     }
 
     /// Runs one servo tick of period `dt_s` seconds for the master state read at its start.
@@ -295,9 +331,9 @@ impl Controller {
         field.desired_speed *= pause_factor;
         field.push_factor *= pause_factor;
 
-        let (raw_force, proxy_position, proxy_velocity) =
+        let (raw_force, proxy_position, proxy_velocity, work_j) =
             if let Some(force) = self.fixture.direct_force(&field, &master.velocity) {
-                (force, master.position, master.velocity)
+                (force, master.position, master.velocity, 0.0)
             } else {
                 self.proxy_step(master, &x_p, &field, dt_s)
             };
@@ -314,6 +350,9 @@ impl Controller {
             );
         }
         self.proxy = Some((proxy_position, proxy_velocity));
+        if let Some(tank) = self.tank.as_mut() {
+            tank.settle(work_j, dt_s);
+        }
         let speed = proxy_velocity.norm();
         self.proxy_speed_estimate = if self.speed_filter_hz > 0.0 {
             let alpha = 1.0 - (-std::f64::consts::TAU * self.speed_filter_hz * dt_s).exp();
@@ -329,6 +368,7 @@ impl Controller {
             proxy_velocity,
             field,
             fault: None,
+            tank_j: self.tank_level(),
         }
     }
 }

@@ -19,6 +19,7 @@ pub mod range;
 pub mod registration;
 pub mod speed;
 pub mod stability;
+pub mod tank;
 pub mod tracking;
 
 /// The types most programs need.
@@ -34,5 +35,6 @@ pub mod prelude {
     pub use crate::pause::{Pause, PauseSchedule};
     pub use crate::registration::Registration;
     pub use crate::speed::SpeedProfile;
+    pub use crate::tank::EnergyTank;
     pub use crate::tracking::{Tracker, TrackingConfig};
 }

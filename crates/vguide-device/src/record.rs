@@ -24,7 +24,7 @@ const fn col(name: &'static str, unit: &'static str, description: &'static str) 
 }
 
 /// Number of columns.
-pub const COLUMN_COUNT: usize = 35;
+pub const COLUMN_COUNT: usize = 36;
 
 /// Every column, in order.
 pub const COLUMNS: [Column; COLUMN_COUNT] = [
@@ -99,6 +99,11 @@ pub const COLUMNS: [Column; COLUMN_COUNT] = [
         "N*s/m",
         "passivity controller's damping this tick (0 when it did not act)",
     ),
+    col(
+        "tank_j",
+        "J",
+        "energy the active fixture's tank holds after the tick (NaN without a tank)",
+    ),
 ];
 
 /// One servo tick.
@@ -142,6 +147,8 @@ pub struct TickRecord {
     pub e_obs: f64,
     /// The passivity controller's damping, N·s/m.
     pub pc_damping: f64,
+    /// What the energy tank holds, J (NaN without a tank).
+    pub tank_j: f64,
 }
 
 impl Default for TickRecord {
@@ -192,6 +199,7 @@ impl TickRecord {
             self.rtt_us,
             self.e_obs,
             self.pc_damping,
+            self.tank_j,
         ]);
         out
     }
@@ -219,6 +227,7 @@ impl TickRecord {
             rtt_us: v[32],
             e_obs: v[33],
             pc_damping: v[34],
+            tank_j: v[35],
         }
     }
 }
@@ -254,6 +263,7 @@ mod tests {
             rtt_us: 850.0,
             e_obs: -0.25,
             pc_damping: 3.0,
+            tank_j: 0.125,
         };
         let v = r.values();
         assert_eq!(v[column_index("speed").unwrap()], 0.5);
@@ -265,6 +275,7 @@ mod tests {
         assert_eq!(v[column_index("rtt_us").unwrap()], 850.0);
         assert_eq!(v[column_index("e_obs").unwrap()], -0.25);
         assert_eq!(v[column_index("pc_damping").unwrap()], 3.0);
+        assert_eq!(v[column_index("tank_j").unwrap()], 0.125);
         let back = TickRecord::from_values(&v);
         assert!(back.compute_us.is_nan());
         assert_eq!(

@@ -60,6 +60,7 @@ impl Scenario {
             rtt_us: f64::NAN,
             e_obs: port.energy_j,
             pc_damping: port.damping,
+            tank_j: out.tank_j,
         }
     }
 }

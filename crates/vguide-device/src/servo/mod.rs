@@ -308,6 +308,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
                 .map_or(f64::NAN, |d| d.as_secs_f64() * 1e6),
             e_obs: port.energy_j,
             pc_damping: port.damping,
+            tank_j: out.tank_j,
         };
         if !period.is_zero() {
             self.period_hist.record(period_ns);

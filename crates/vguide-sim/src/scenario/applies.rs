@@ -9,9 +9,16 @@ fn fixture_keys(kind: FixtureKind) -> &'static [&'static str] {
     const COMMON: &[&str] = &["k_c", "field_at"];
     match kind {
         FixtureKind::None | FixtureKind::Free => COMMON,
-        FixtureKind::Impedance | FixtureKind::Active => {
-            &["k_c", "field_at", "speed_guidance", "k_pf", "f_push"]
-        }
+        FixtureKind::Impedance => &["k_c", "field_at", "speed_guidance", "k_pf", "f_push"],
+        FixtureKind::Active => &[
+            "k_c",
+            "field_at",
+            "speed_guidance",
+            "k_pf",
+            "f_push",
+            "tank_max_j",
+            "tank_trickle_w",
+        ],
         FixtureKind::Passive => &[
             "k_c",
             "field_at",

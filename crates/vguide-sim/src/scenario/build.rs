@@ -159,6 +159,13 @@ impl ScenarioConfig {
         controller
             .set_speed_filter(f.speed_filter_hz)
             .map_err(core("[fixture]"))?;
+        if check_non_negative("fixture.tank_max_j", f.tank_max_j)? > 0.0 {
+            let tank =
+                EnergyTank::new(f.tank_max_j, f.tank_trickle_w).map_err(core("[fixture]"))?;
+            controller.set_energy_tank(Some(tank));
+        } else {
+            check_non_negative("fixture.tank_trickle_w", f.tank_trickle_w)?;
+        }
         Ok(controller)
     }
 

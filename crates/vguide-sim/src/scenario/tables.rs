@@ -260,6 +260,11 @@ pub struct FixtureConfig {
     pub field_at: FieldAtConfig,
     /// Low-pass cutoff on the proxy speed the passive gain sees, Hz; 0 = off. Default 0.
     pub speed_filter_hz: f64,
+    /// `E_max` of the energy tank that meters the proxy's push, J; 0 = no tank (the
+    /// paper's unbounded active fixture). Default 0.
+    pub tank_max_j: f64,
+    /// The tank's trickle refill, W. Default 0.
+    pub tank_trickle_w: f64,
 }
 impl Default for FixtureConfig {
     fn default() -> Self {
@@ -276,6 +281,8 @@ impl Default for FixtureConfig {
             k_delta_max: 10.0,
             field_at: FieldAtConfig::Master,
             speed_filter_hz: 0.0,
+            tank_max_j: 0.0,
+            tank_trickle_w: 0.0,
         }
     }
 }
