@@ -8,6 +8,8 @@ use crate::stats::Percentiles;
 use crate::supervisor::SafetyFault;
 
 /// What the loop tells the logger.
+// Ticks are nearly every event; boxing them would allocate on the servo thread each tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LogEvent {
     /// A tick.
