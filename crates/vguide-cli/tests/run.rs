@@ -178,7 +178,8 @@ fn check_summary_and_export(dir: &Path, log: &Path) -> Vec<String> {
             "{column} missing from {header}"
         );
     }
-    // The hand force of the simulated device reaches the log: 0.2 N along the tangent.
+    // The hand force of the simulated device reaches the log: the simulated operator's,
+    // which drives the device along the circle in the middle of the session.
     let row: Vec<f64> = text
         .lines()
         .nth(2500)
@@ -189,7 +190,10 @@ fn check_summary_and_export(dir: &Path, log: &Path) -> Vec<String> {
     let names: Vec<String> = header.split(',').map(String::from).collect();
     let at = |name: &str| row[names.iter().position(|c| *c == name).unwrap()];
     let hand = (at("fh_x").powi(2) + at("fh_y").powi(2) + at("fh_z").powi(2)).sqrt();
-    assert!((hand - 0.2).abs() < 1e-9, "hand force {hand} N");
+    assert!(hand > 1e-3 && hand < 5.0, "hand force {hand} N");
+    let tangent = nalgebra::Vector3::new(-at("xm_y"), at("xm_x"), 0.0).normalize();
+    let push = at("fh_x") * tangent.x + at("fh_y") * tangent.y;
+    assert!(push > 0.0, "the operator pushes along the path: {push} N");
     let speed = (at("vm_x").powi(2) + at("vm_y").powi(2) + at("vm_z").powi(2)).sqrt();
     assert!(
         (at("speed") - speed).abs() < 1e-9 && (at("speed_err") - (speed - at("v_d"))).abs() < 1e-9
@@ -456,4 +460,64 @@ fn unsafe_limits_raise_the_force_limit_above_the_rating_only_when_asked_and_are_
     let out = run_logged(&dir.join("x.mcap"), true);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("safety.max_force = 80"));
+}
+
+/// docs/run.md's `vguide run --guide out/guide.json --fixture active --duration 20`, on a
+/// guide made as the README makes one (a line here, to be short): the simulated operator
+/// reaches the guide's end, and the session ends there, without a fault, before its 20 s.
+#[test]
+fn a_guided_active_session_ends_at_the_guides_end_without_a_fault() {
+    let dir = scratch("guide-end");
+    let (demo, guide, log) = (
+        dir.join("demo.csv"),
+        dir.join("guide.json"),
+        dir.join("s.mcap"),
+    );
+    let run = |args: &[&str]| {
+        let out = vguide().args(args).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "vguide {args:?}: {text}");
+        text
+    };
+    run(&[
+        "demo",
+        "synth",
+        "--shape",
+        "line",
+        "--size",
+        "0.03",
+        "--out",
+        demo.to_str().unwrap(),
+    ]);
+    run(&[
+        "demo",
+        "import",
+        demo.to_str().unwrap(),
+        "--out",
+        guide.to_str().unwrap(),
+    ]);
+    let text = run(&[
+        "run",
+        "--guide",
+        guide.to_str().unwrap(),
+        "--fixture",
+        "active",
+        "--duration",
+        "20",
+        "--realtime",
+        "off",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    println!("{text}");
+    assert!(text.contains("stopped: path end reached"), "{text}");
+    assert!(text.contains("fault: none"), "{text}");
+    let ticks = number_after(&text, "session:");
+    assert!(ticks < 20_000.0, "ended before the duration: {ticks} ticks");
+    let summary = run(&["log", "summary", log.to_str().unwrap()]);
+    assert!(
+        summary.contains("Err (eq. 23)") && summary.contains("|v| - v_d"),
+        "{summary}"
+    );
 }

@@ -42,6 +42,18 @@ pub enum SpeedProfile {
 }
 
 impl SpeedProfile {
+    /// Length over duration on a path of `length_m` (the mean moving speed), m/s: the time
+    /// to travel the path at this profile, by the midpoint rule on 1000 pieces, with speeds
+    /// below 0.1 mm/s taken as 0.1 mm/s.
+    pub fn mean_moving_speed(&self, length_m: f64) -> f64 {
+        let n = 1000;
+        let h = length_m / n as f64;
+        let time: f64 = (0..n)
+            .map(|i| h / self.at((i as f64 + 0.5) * h).max(1e-4))
+            .sum();
+        length_m / time
+    }
+
     /// The largest desired speed anywhere, m/s.
     pub fn max_speed(&self) -> f64 {
         match self {

@@ -145,6 +145,8 @@ struct Scripted {
     stale_after: Option<u64>,
     stop_at: Option<(u64, Arc<AtomicBool>)>,
     panic_at: Option<u64>,
+    /// Arclength the device moves along the 5 cm circle per read, m (0: it rests).
+    step_m: f64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -194,8 +196,9 @@ impl HapticDevice for Scripted {
         }
         let stale = self.stale_after.is_some_and(|n| self.reads > n);
         let now = self.clock.now();
+        let angle = self.reads as f64 * self.step_m / 0.05;
         Ok(DeviceSample {
-            position: Point::new(0.05, 0.0, 0.0),
+            position: Point::new(0.05 * angle.cos(), 0.05 * angle.sin(), 0.0),
             velocity: Some(Vector::zeros()),
             buttons: 0,
             timestamp: if stale {
@@ -217,6 +220,15 @@ fn run_scripted(
     clock: FakeClock,
     stop: Arc<AtomicBool>,
 ) -> (vguide_device::servo::LoopReport, Scripted) {
+    run_scripted_until(device, clock, stop, None)
+}
+
+fn run_scripted_until(
+    device: Scripted,
+    clock: FakeClock,
+    stop: Arc<AtomicBool>,
+    end_at_s: Option<f64>,
+) -> (vguide_device::servo::LoopReport, Scripted) {
     // The 0.4 N push engages (below the 0.5 N threshold) and ramps in over 0.5 s.
     let safety = SafetyConfig {
         engage_threshold_n: 0.5,
@@ -225,6 +237,7 @@ fn run_scripted(
     let supervisor = Supervisor::new(safety, 1000.0, 3.3).unwrap();
     let config = LoopConfig {
         ticks: Some(5000),
+        end_at_s,
         ..LoopConfig::default()
     };
     let mut servo =
@@ -272,6 +285,29 @@ fn reaching_the_duration_ends_with_zero_force_and_the_device_disabled() {
     let (report, device) = run_scripted(device, clock, Arc::new(AtomicBool::new(false)));
     assert_eq!(report.stop_reason, "duration reached");
     assert_eq!(report.fault, None);
+    ended_at_zero_after_pushing(&device);
+}
+
+#[test]
+fn reaching_the_path_end_ends_with_zero_force_and_the_device_disabled() {
+    let clock = FakeClock::new();
+    // 0.1 mm per tick: s passes 0.12 m at the 1200th read, after the push has ramped in.
+    let device = Scripted {
+        clock: clock.clone(),
+        step_m: 1e-4,
+        ..Scripted::default()
+    };
+    let (report, device) =
+        run_scripted_until(device, clock, Arc::new(AtomicBool::new(false)), Some(0.12));
+    assert_eq!(report.stop_reason, "path end reached");
+    assert_eq!(report.fault, None);
+    // The tick whose tracked s first reaches 0.12 m is the last (1200 reads, ± the tracker's
+    // rounding of one step).
+    assert!(
+        (1199..=1202).contains(&report.ticks),
+        "ended after {} ticks",
+        report.ticks
+    );
     ended_at_zero_after_pushing(&device);
 }
 

@@ -447,10 +447,5 @@ fn run_block(
 
 /// Length over duration of a profile on a path of length `l` (the mean moving speed).
 pub fn mean_speed(profile: &SpeedProfile, l: f64) -> f64 {
-    let n = 1000;
-    let h = l / n as f64;
-    let time: f64 = (0..n)
-        .map(|i| h / profile.at((i as f64 + 0.5) * h).max(1e-4))
-        .sum();
-    l / time
+    profile.mean_moving_speed(l)
 }

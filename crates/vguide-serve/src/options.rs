@@ -160,6 +160,8 @@ impl ServeOptions {
             log: self.out_dir.join("session.mcap"),
             // A fault latches at zero force and waits for the page's reset button.
             stop_on_fault: false,
+            // Trials end at the path's end; the session waits for the next one.
+            end_at_path_end: false,
             crtk_namespace: self.crtk_namespace.clone(),
             crtk_domain: self.crtk_domain,
             ros_state: self.ros_state.clone(),

@@ -17,7 +17,8 @@ use crate::error::SessionError;
 /// Where the scenario comes from.
 #[derive(Debug, Clone)]
 pub enum ScenarioSource {
-    /// The built-in session: a 5 cm circle at 5 cm/s, passive guidance.
+    /// The built-in session: a 5 cm circle at 5 cm/s, passive guidance, the simulated
+    /// operator as the hand.
     Default,
     /// A scenario file (TOML).
     File(PathBuf),
@@ -70,6 +71,9 @@ pub struct SessionOptions {
     pub ros_state: Option<String>,
     /// `--unchecked`: run a loop the stability check finds unstable.
     pub unchecked: bool,
+    /// End the session at an open path's end, unless `[session] end_at_path_end = false`
+    /// (`vguide run`; the trainer ends trials there instead).
+    pub end_at_path_end: bool,
 }
 
 /// Longest session accepted without `force`, s.
@@ -98,6 +102,7 @@ impl Default for SessionOptions {
             crtk_domain: None,
             ros_state: None,
             unchecked: false,
+            end_at_path_end: true,
         }
     }
 }
@@ -135,11 +140,17 @@ pub struct SessionConfig {
     pub crtk: CrtkConfig,
     /// Publish the session's state on ROS 2 under this configuration's namespace.
     pub ros_state: Option<CrtkConfig>,
+    /// End the session once the tracked arclength reaches this, m.
+    pub end_at_s: Option<f64>,
     /// Things the user should know that do not stop the session.
     pub warnings: Vec<String>,
 }
 
-/// The default session: a 5 cm circle at 5 cm/s, passive guidance, a 0.2 N tangential hand.
+/// How close to an open path's end counts as there, m.
+pub const END_TOLERANCE_M: f64 = 0.002;
+
+/// The default session: a 5 cm circle at 5 cm/s, passive guidance, the experiments'
+/// simulated operator as the hand (subject seed 1).
 pub fn default_scenario() -> ScenarioConfig {
     let mut c = ScenarioConfig::default();
     c.path.kind = PathKind::Circle;
@@ -149,8 +160,7 @@ pub fn default_scenario() -> ScenarioConfig {
     c.fixture.kind = FixtureKind::Passive;
     c.fixture.k_sv = 20.0;
     c.fixture.speed_filter_hz = 20.0;
-    c.input.kind = InputKind::Tangent;
-    c.input.magnitude = 0.2;
+    c.input.kind = InputKind::Operator;
     c.initial.position = [0.05, 0.0, 0.0];
     c.sim.duration = 5.0;
     c
@@ -324,6 +334,11 @@ impl SessionOptions {
         };
         built.map_err(in_scenario)?;
         let controller = scenario.build_controller().map_err(in_scenario)?;
+        let path = controller.field().path();
+        let end_at_s = (self.end_at_path_end
+            && scenario.session.end_at_path_end != Some(false)
+            && !vguide_core::path::Curve::is_closed(path))
+        .then(|| (vguide_core::path::Curve::length(path) - END_TOLERANCE_M).max(0.0));
         let stability = scenario
             .check_stability(
                 &controller,
@@ -361,6 +376,7 @@ impl SessionOptions {
             ));
         }
         Ok(SessionConfig {
+            end_at_s,
             warnings,
             backend: self.backend,
             lib: self.lib.clone(),

@@ -189,6 +189,7 @@ fn launch<D: SessionDevice>(
         ticks: config.ticks,
         blend_s: config.session.blend,
         stop_on_fault: config.stop_on_fault,
+        end_at_s: config.end_at_s,
         ..LoopConfig::default()
     };
     let mut servo = ServoLoop::new(

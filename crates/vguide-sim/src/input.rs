@@ -62,6 +62,10 @@ pub enum HandInput {
     /// stored from another thread (the trainer's mouse), saturated at `max_force`. No
     /// target stored (NaN) means the hand lets go.
     Pointer(Box<PointerHand>),
+    /// The experiments' simulated operator (`crate::operator`): it drives the device along
+    /// the path at the speed it believes, reacts to the force it feels, and stops at an
+    /// open path's end.
+    Operator(Box<crate::operator::Operator>),
     /// Samples `(t, f)` interpolated linearly, held at the ends.
     Table {
         /// Strictly increasing times, s.
@@ -140,10 +144,36 @@ impl HandInput {
         })
     }
 
-    /// The hand force at time `t` for a master at `x`, on `path`, N.
+    /// The hand force at time `t` for a master at `x` moving at `v` while the device's
+    /// motors push with `device_force`, on `path`, N. Only the operator feels the device;
+    /// the scripted inputs are [`force`](Self::force).
+    pub fn force_felt(
+        &mut self,
+        t: f64,
+        x: &Point,
+        v: &Vector,
+        device_force: &Vector,
+        path: &Path,
+    ) -> Vector {
+        match self {
+            HandInput::Operator(operator) => {
+                if !operator.pass_started() {
+                    operator.start_pass(path, x);
+                }
+                operator.force(path, x, v, device_force)
+            }
+            _ => self.force(t, x, path),
+        }
+    }
+
+    /// The hand force at time `t` for a master at `x`, on `path`, N (the operator, which
+    /// needs what it feels, gets no force from the device here).
     pub fn force(&mut self, t: f64, x: &Point, path: &Path) -> Vector {
         match self {
             HandInput::None => Vector::zeros(),
+            HandInput::Operator(_) => {
+                self.force_felt(t, x, &Vector::zeros(), &Vector::zeros(), path)
+            }
             HandInput::Step {
                 magnitude,
                 direction,

@@ -107,14 +107,20 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
         let elapsed = now.saturating_sub(self.last).as_secs_f64();
         if elapsed > 0.0 {
             let t = self.last.saturating_sub(self.start).as_secs_f64();
-            let hand = self.hand.force(t, &self.device.position(), &self.path);
-            self.hand_force.store(&hand);
-            let steps = (elapsed / SUBSTEP_S).ceil().max(1.0) as usize;
             let applied = if self.enabled {
                 self.force
             } else {
                 Vector::zeros()
             };
+            let hand = self.hand.force_felt(
+                t,
+                &self.device.position(),
+                &self.device.velocity(),
+                &applied,
+                &self.path,
+            );
+            self.hand_force.store(&hand);
+            let steps = (elapsed / SUBSTEP_S).ceil().max(1.0) as usize;
             self.device.step(&(applied + hand), elapsed, steps);
             self.last = now;
         }

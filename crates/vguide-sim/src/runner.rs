@@ -29,15 +29,19 @@ impl Scenario {
             velocity: self.device.velocity(),
         };
         let out = self.controller.tick(&master, self.dt);
-        let fh = self
-            .input
-            .force(t, &master.position, self.controller.field().path());
         let port = self.passivity.step(
             &master.position,
             &master.velocity,
             out.force,
             self.dt,
             self.force_limit_n,
+        );
+        let fh = self.input.force_felt(
+            t,
+            &master.position,
+            &master.velocity,
+            &port.force,
+            self.controller.field().path(),
         );
         self.device.step(&(port.force + fh), self.dt, self.substeps);
         Record {

@@ -57,6 +57,7 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     overruns: u64,
     dropped: u64,
     ticks: u64,
+    reached_end: bool,
 }
 
 impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
@@ -98,6 +99,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             overruns: 0,
             dropped: 0,
             ticks: 0,
+            reached_end: false,
         }
     }
 
@@ -234,6 +236,9 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         self.apply_commands(t);
         let master = self.read_master(t, dt);
         let out = self.controller.tick(&master, dt);
+        if out.fault.is_none() && self.config.end_at_s.is_some_and(|end| out.field.s >= end) {
+            self.reached_end = true;
+        }
         let requested = self.bumpless.apply(out.force, dt);
         if let Some(cause) = out.fault {
             if let Some(fault) = self.supervisor.latch(SafetyFault::Controller(cause)) {
@@ -372,10 +377,13 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
     }
 
     /// Why the session should end now, if it should: the tick count reached, the stop flag
-    /// set, or a fault latched (with `stop_on_fault`).
+    /// set, a fault latched (with `stop_on_fault`), or the path's end reached (with
+    /// `end_at_s`).
     pub fn stop_reason(&self) -> Option<&'static str> {
         if self.config.ticks.is_some_and(|n| self.ticks >= n) {
             Some("duration reached")
+        } else if self.reached_end {
+            Some("path end reached")
         } else if self.stop.load(Ordering::Relaxed) {
             Some("stopped")
         } else if self.config.stop_on_fault && self.supervisor.fault().is_some() {

@@ -53,6 +53,9 @@ pub struct LoopConfig {
     pub stop_on_fault: bool,
     /// Time a fixture or gain change, or a pause, is blended over, s. Default 0.2.
     pub blend_s: f64,
+    /// End the loop once the tracked arclength reaches this, m (an open path's end, less
+    /// a tolerance). `None`: the path's end does not end the loop.
+    pub end_at_s: Option<f64>,
 }
 
 impl Default for LoopConfig {
@@ -63,6 +66,7 @@ impl Default for LoopConfig {
             max_catch_up: Duration::from_millis(100),
             stop_on_fault: true,
             blend_s: 0.2,
+            end_at_s: None,
         }
     }
 }

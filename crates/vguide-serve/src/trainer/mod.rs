@@ -26,7 +26,7 @@ use crate::scene;
 use crate::study::{Planned, ResultRow, Study};
 
 /// Distance before an open path's end at which a trial is done, m.
-pub const END_TOLERANCE_M: f64 = 0.002;
+pub const END_TOLERANCE_M: f64 = vguide_session::config::END_TOLERANCE_M;
 /// Longest trial, s; a trial still running then ends as not completed.
 pub const MAX_TRIAL_S: f64 = 300.0;
 /// Longest wait for a trial log to close, s.

@@ -119,6 +119,7 @@ impl Trainer {
     /// end of the path or the time limit.
     pub(super) fn follow_trial(&mut self, s: f64) {
         let (length, closed) = (self.path_length, self.path_closed);
+        let end_at_path_end = self.scenario.session.end_at_path_end != Some(false);
         let Some(trial) = self.trial.as_mut() else {
             return;
         };
@@ -140,7 +141,7 @@ impl Trainer {
         let done = if closed {
             trial.progress >= length
         } else {
-            s >= length - END_TOLERANCE_M
+            end_at_path_end && s >= length - END_TOLERANCE_M
         };
         if done {
             self.end_trial(true);

@@ -77,6 +77,7 @@ pub struct Operator {
     rng: ChaCha8Rng,
     fit: [f64; 5],
     t: f64,
+    pass_started: bool,
 }
 
 impl Operator {
@@ -134,6 +135,7 @@ impl Operator {
             rng,
             fit: [0.0; 5],
             t: 0.0,
+            pass_started: false,
         })
     }
 
@@ -184,9 +186,15 @@ impl Operator {
         ((s / self.bin_length) as usize).min(self.believed.len() - 1)
     }
 
+    /// True once a pass has started.
+    pub fn pass_started(&self) -> bool {
+        self.pass_started
+    }
+
     /// Starts a pass with the hand at `x`: the intent starts where the hand is, the cue
     /// history and the pass statistics are cleared. Learning is kept.
     pub fn start_pass(&mut self, path: &Path, x: &Point) {
+        self.pass_started = true;
         self.tracker.reset();
         let p = self.tracker.update(path, x);
         self.last_s = p.s;

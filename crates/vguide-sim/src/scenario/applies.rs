@@ -42,6 +42,7 @@ fn input_keys(kind: InputKind) -> &'static [&'static str] {
         InputKind::Tangent => &["magnitude", "start"],
         InputKind::Csv => &["file"],
         InputKind::Pointer => &["magnitude", "stiffness"],
+        InputKind::Operator => &["seed"],
     }
 }
 

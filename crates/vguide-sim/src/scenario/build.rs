@@ -16,6 +16,9 @@ use super::*;
 /// Largest hand force a scenario may script, N.
 pub const MAX_HAND_FORCE_N: f64 = 100.0;
 
+/// The simulated operator's arclength bins, m (the experiments' default).
+const OPERATOR_BIN_M: f64 = 0.005;
+
 /// Everything a simulation run needs, validated.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -62,8 +65,14 @@ impl ScenarioConfig {
         }
         let controller = self.build_controller()?;
         let d = &self.device;
+        let input = self.build_input(&controller, dt)?;
+        // The operator's hand moves with the stylus: its mass rides on the device's.
+        let hand_mass = match &input {
+            HandInput::Operator(operator) => operator.params().hand_mass,
+            _ => 0.0,
+        };
         let params = DeviceParams {
-            mass: d.mass,
+            mass: d.mass + hand_mass,
             damping: d.damping,
             coulomb_friction: d.coulomb,
         };
@@ -79,7 +88,7 @@ impl ScenarioConfig {
                 .direction_to_device(&point("initial.velocity", self.initial.velocity)?.coords)
                 * registration.scale(),
         )?;
-        let mut input = self.build_input(controller.tracker().config())?;
+        let mut input = input;
         if let HandInput::Pointer(hand) = &mut input {
             // A damping ratio of 0.7 on the device's mass.
             hand.damping = 1.4 * (hand.stiffness * d.mass).sqrt();
@@ -319,7 +328,8 @@ impl ScenarioConfig {
         Ok(fixture)
     }
 
-    fn build_input(&self, tracking: TrackingConfig) -> Result<HandInput, SimError> {
+    fn build_input(&self, controller: &Controller, dt: f64) -> Result<HandInput, SimError> {
+        let tracking = controller.tracker().config();
         let i = &self.input;
         let magnitude = check_within(
             "input.magnitude",
@@ -353,6 +363,20 @@ impl ScenarioConfig {
                 0.0,
                 check_within("input.magnitude", magnitude, 0.0, MAX_HAND_FORCE_N)?,
             ))),
+            InputKind::Operator => {
+                let field = controller.field();
+                let path = field.path();
+                let mean = field.speed_profile().mean_moving_speed(path.length());
+                let params = crate::operator::Population::default().draw(mean, i.seed)?;
+                HandInput::Operator(Box::new(crate::operator::Operator::new(
+                    params,
+                    path,
+                    dt,
+                    OPERATOR_BIN_M,
+                    tracking,
+                    i.seed,
+                )?))
+            }
             InputKind::Tangent => {
                 HandInput::tangent(magnitude, start, tracking).map_err(core("[tracking]"))?
             }

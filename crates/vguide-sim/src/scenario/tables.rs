@@ -331,6 +331,8 @@ pub enum InputKind {
     Csv,
     /// Led by a pointer (the trainer's mouse): a spring to a target point.
     Pointer,
+    /// The experiments' simulated operator, drawn from the default population by `seed`.
+    Operator,
 }
 
 /// `[input]`.
@@ -357,6 +359,8 @@ pub struct InputConfig {
     /// Pointer spring, N/m (the damping is set for a damping ratio of 0.7 on the device's
     /// mass). Default 150.
     pub stiffness: f64,
+    /// The simulated operator's subject seed (`kind = "operator"`). Default 1.
+    pub seed: u64,
 }
 impl Default for InputConfig {
     fn default() -> Self {
@@ -370,6 +374,7 @@ impl Default for InputConfig {
             phase: 0.0,
             file: None,
             stiffness: 150.0,
+            seed: 1,
         }
     }
 }
@@ -427,6 +432,9 @@ pub struct SessionTable {
     /// Time a fixture or gain change made while the session runs is blended over, s.
     /// Default 0.2; 0 switches at once.
     pub blend: f64,
+    /// End the session when the trainee reaches an open path's end (`vguide run`; in
+    /// `serve`, the trial ends there). Default: on for open paths.
+    pub end_at_path_end: Option<bool>,
 }
 
 impl Default for SessionTable {
@@ -437,6 +445,7 @@ impl Default for SessionTable {
             trial: None,
             notes: String::new(),
             blend: 0.2,
+            end_at_path_end: None,
         }
     }
 }
