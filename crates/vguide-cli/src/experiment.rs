@@ -51,6 +51,12 @@ pub struct Args {
     /// speed-matching (test 1), circle (test 2) or trajectory (test 3).
     #[arg(value_name = "NAME")]
     pub name: String,
+    /// The conditions, comma-separated (freehand is always run, first): freehand,
+    /// passive, passive+sg, active, active+sg, free, impedance, impedance+sg, fading
+    /// (passive+sg faded trial by trial as the trainee's Err allows). Default: the test's
+    /// own, as in the paper.
+    #[arg(long, value_name = "A,B,...")]
+    pub conditions: Option<String>,
     #[command(flatten)]
     pub common: Common,
 }
@@ -82,7 +88,12 @@ impl Common {
         Ok(load_with_overrides(self.config.as_deref(), &self.set)?)
     }
 
-    fn spec(&self, kind: ExperimentKind, table: toml::Table) -> Result<ExperimentSpec> {
+    fn spec(
+        &self,
+        kind: ExperimentKind,
+        table: toml::Table,
+        conditions: Option<&str>,
+    ) -> Result<ExperimentSpec> {
         let options = SpecOptions {
             kind,
             config_file: self.config.clone(),
@@ -91,6 +102,9 @@ impl Common {
             seed: self.seed,
             guide: self.guide.clone(),
             out: self.out.clone(),
+            conditions: conditions
+                .map(vguide_experiment::Condition::parse_list)
+                .transpose()?,
         };
         Ok(ExperimentSpec::new(&options, table)?)
     }
@@ -105,7 +119,11 @@ fn command_line() -> String {
 /// Runs `vguide experiment`.
 pub fn run(args: &Args) -> Result<()> {
     let common = &args.common;
-    let spec = common.spec(ExperimentKind::parse(&args.name)?, common.table()?)?;
+    let spec = common.spec(
+        ExperimentKind::parse(&args.name)?,
+        common.table()?,
+        args.conditions.as_deref(),
+    )?;
     let progress = Progress::new("trials", common.quiet);
     let started = Instant::now();
     let study = vguide_report::study::run_study(
@@ -143,7 +161,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
         .collect::<Result<_, _>>()?;
     vguide_experiment::sweep::focus_condition(kind, args.condition.as_deref())?;
     let table = common.table()?;
-    let spec = common.spec(kind, table.clone())?;
+    let spec = common.spec(kind, table.clone(), None)?;
     let progress = Progress::new("grid points", common.quiet);
     let sweep = vguide_report::sweep::run_sweep(
         &spec,

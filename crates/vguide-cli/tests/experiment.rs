@@ -132,11 +132,69 @@ fn trajectory_writes_its_demonstration_and_accepts_a_guide() {
     );
 }
 
+/// The command: `--conditions ...,fading` gives the retention table in summary.md,
+/// with a row per condition trained in, and the retention trials in retention.csv.
+#[test]
+fn fading_with_retention_writes_the_retention_table() {
+    let dir = scratch("fading");
+    ok(&vguide(&[
+        "experiment",
+        "trajectory",
+        "--conditions",
+        "passive+sg,fading",
+        "--subjects",
+        "4",
+        "--trials",
+        "6",
+        "--out",
+        dir.to_str().unwrap(),
+        "-q",
+    ]));
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    println!("{summary}");
+    for needle in [
+        "## Retention",
+        "| freehand |",
+        "| passive+sg |",
+        "| fading |",
+        "### Fading: the guidance level by trial",
+    ] {
+        assert!(summary.contains(needle), "summary.md lacks {needle:?}");
+    }
+    let retention = std::fs::read_to_string(dir.join("retention.csv")).unwrap();
+    // 4 subjects × 3 conditions × 3 retention trials, and the header.
+    assert_eq!(retention.lines().count(), 1 + 4 * 3 * 3);
+    let results = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    assert_eq!(results.lines().count(), 1 + 4 * 3 * 6);
+}
+
 #[test]
 fn bad_input_exits_non_zero_and_names_the_problem() {
     let dir = scratch("bad");
     let d = dir.to_str().unwrap();
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &[
+                "experiment",
+                "trajectory",
+                "--conditions",
+                "passive+sg,fadeing",
+                "--out",
+                d,
+            ],
+            "--conditions = fadeing",
+        ),
+        (
+            &[
+                "experiment",
+                "trajectory",
+                "--set",
+                "protocol.fading_step=1.5",
+                "--out",
+                d,
+            ],
+            "protocol.fading_step",
+        ),
         (
             &["experiment", "nonsense", "--out", d],
             "speed-matching, circle, trajectory",

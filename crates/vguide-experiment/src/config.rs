@@ -49,6 +49,16 @@ pub struct ProtocolTable {
     pub timeout_factor: f64,
     /// Laps per circle trial. Default 3.
     pub circle_laps: usize,
+    /// Freehand trials after the training trials, in every condition: the retention test
+    /// of what the guidance taught. Default 3; 0 = none.
+    pub retention_trials: usize,
+    /// The `fading` condition: how far one trial moves the guidance level (1 = the full
+    /// gains, 0 = none). Default 0.25.
+    pub fading_step: f64,
+    /// The `fading` condition: guidance fades after a trial whose Err is at most this
+    /// multiple of the subject's first (fully guided) trial, and comes back after one
+    /// above it. Default 1.
+    pub fading_threshold: f64,
 }
 
 impl Default for ProtocolTable {
@@ -58,6 +68,9 @@ impl Default for ProtocolTable {
             bin_length: 0.005,
             timeout_factor: 3.0,
             circle_laps: 3,
+            retention_trials: 3,
+            fading_step: 0.25,
+            fading_threshold: 1.0,
         }
     }
 }
@@ -208,6 +221,25 @@ impl ExperimentConfig {
                 "in [1, 100]",
             ));
         }
+        if p.retention_trials > 100 {
+            return Err(bad(
+                "protocol.retention_trials",
+                p.retention_trials.to_string(),
+                "in [0, 100]",
+            ));
+        }
+        in_range(
+            "protocol.fading_step",
+            p.fading_step,
+            Range::UnitInterval,
+            "",
+        )?;
+        in_range(
+            "protocol.fading_threshold",
+            p.fading_threshold,
+            Range::Closed(0.1, 10.0),
+            "",
+        )?;
         // Draw one subject so that a bad population range is reported now, naming its key.
         self.operator
             .draw(0.05, 0)
@@ -274,11 +306,12 @@ pub fn set_key(table: &mut toml::Table, key: &str, value: f64) -> Result<String,
 }
 
 /// Keys whose values are integers.
-const INTEGER_KEYS: [&str; 4] = [
+const INTEGER_KEYS: [&str; 5] = [
     "sim.substeps",
     "tracking.reacquire_ticks",
     "protocol.familiarisation_passes",
     "protocol.circle_laps",
+    "protocol.retention_trials",
 ];
 
 const FIXTURE_KEYS: [&str; 9] = [

@@ -12,8 +12,10 @@
 
 pub mod config;
 pub mod error;
+pub mod fade;
 pub mod protocol;
 pub mod report;
+pub mod retention;
 pub mod stats;
 pub mod sweep;
 pub mod trial;
@@ -54,6 +56,8 @@ pub struct ExperimentSpec {
     pub work_dir: PathBuf,
     /// Subjects whose every trial is traced for figures (from subject 1).
     pub traced_subjects: usize,
+    /// The conditions run, freehand first (`None`: the test's own, as in the paper).
+    pub conditions: Option<Vec<Condition>>,
 }
 
 /// What a front end gives to make an [`ExperimentSpec`].
@@ -73,6 +77,8 @@ pub struct SpecOptions {
     pub guide: Option<PathBuf>,
     /// Output directory.
     pub out: PathBuf,
+    /// The conditions (`None`: the test's own).
+    pub conditions: Option<Vec<Condition>>,
 }
 
 /// Subjects in [1, 10000] and trials in [1, 1000].
@@ -100,7 +106,11 @@ impl ExperimentSpec {
             .unwrap_or_else(|| PathBuf::from("<defaults and --set>"));
         let config = ExperimentConfig::from_table(table, &origin)?;
         // Every condition's fixture and the coupling must validate before any output.
-        for condition in options.kind.conditions() {
+        let conditions = options
+            .conditions
+            .clone()
+            .unwrap_or_else(|| options.kind.conditions().to_vec());
+        for condition in &conditions {
             let mut tables = vguide_sim::ScenarioConfig {
                 fixture: config.fixture.clone(),
                 coupling: config.coupling.clone(),
@@ -141,6 +151,7 @@ impl ExperimentSpec {
             guide: options.guide.clone(),
             work_dir: options.out.clone(),
             traced_subjects: 1,
+            conditions: options.conditions.clone(),
         })
     }
 }
@@ -173,6 +184,28 @@ pub struct Trace {
     pub samples: Vec<TraceSample>,
 }
 
+impl ExperimentSpec {
+    /// The conditions run, freehand first.
+    pub fn conditions(&self) -> Vec<Condition> {
+        self.conditions
+            .clone()
+            .unwrap_or_else(|| self.kind.conditions().to_vec())
+    }
+}
+
+/// The guidance level of a `fading` trial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FadingStep {
+    /// 1-based subject.
+    pub subject: usize,
+    /// 1-based trial.
+    pub trial: usize,
+    /// The level the trial ran at (1: the full gains, 0: none).
+    pub level: f64,
+    /// Its Err, m²/s.
+    pub err: f64,
+}
+
 /// Everything a run produced.
 #[derive(Debug, Clone)]
 pub struct ExperimentOutcome {
@@ -180,8 +213,13 @@ pub struct ExperimentOutcome {
     pub kind: ExperimentKind,
     /// Conditions, freehand first.
     pub conditions: Vec<Condition>,
-    /// One row per trial, sorted by subject, condition, trial.
+    /// One row per training trial, sorted by subject, condition, trial.
     pub rows: Vec<TrialRow>,
+    /// One row per retention trial (freehand, after each condition's training), sorted
+    /// the same way; trials numbered on from the training trials.
+    pub retention: Vec<TrialRow>,
+    /// The `fading` condition's level per trial.
+    pub fading: Vec<FadingStep>,
     /// Traces of the traced subjects.
     pub traces: Vec<Trace>,
     /// The guide test 3 used.
@@ -237,7 +275,7 @@ pub fn run_experiment(
             guide.as_deref().expect("set above"),
         )],
     };
-    let conditions = spec.kind.conditions().to_vec();
+    let conditions = spec.conditions();
     // Build every (condition, target) template once, to report a bad config before any run.
     let mut templates = Vec::new();
     for condition in &conditions {
@@ -249,6 +287,10 @@ pub fn run_experiment(
         }
         templates.push(row);
     }
+    let freehand = targets
+        .iter()
+        .map(|target| build(spec, &Condition::FREEHAND, target))
+        .collect::<Result<Vec<_>, _>>()?;
     let blocks: Vec<Block> = (0..spec.subjects)
         .flat_map(|subject| {
             (0..conditions.len()).map(move |condition_index| Block {
@@ -257,7 +299,7 @@ pub fn run_experiment(
             })
         })
         .collect();
-    let total = blocks.len() * spec.trials;
+    let total = blocks.len() * (spec.trials + spec.config.protocol.retention_trials);
     let done = AtomicUsize::new(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -267,31 +309,41 @@ pub fn run_experiment(
             value: threads.to_string(),
             range: format!("a thread count the system allows ({e})"),
         })?;
+    let plan = Plan {
+        spec,
+        conditions: &conditions,
+        targets: &targets,
+        templates: &templates,
+        freehand: &freehand,
+    };
     let results: Vec<Result<BlockOutput, ExperimentError>> = pool.install(|| {
         blocks
             .par_iter()
             .map(|block| {
-                run_block(spec, &conditions, &targets, &templates, block, &|| {
+                run_block(&plan, block, &|| {
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(d, total);
                 })
             })
             .collect()
     });
-    let mut rows = Vec::with_capacity(total);
-    let mut traces = Vec::new();
-    for r in results {
-        let (block_rows, block_traces) = r?;
-        rows.extend(block_rows);
-        traces.extend(block_traces);
-    }
-    Ok(ExperimentOutcome {
+    let mut outcome = ExperimentOutcome {
         kind: spec.kind,
-        conditions,
-        rows,
-        traces,
+        conditions: conditions.clone(),
+        rows: Vec::with_capacity(blocks.len() * spec.trials),
+        retention: Vec::new(),
+        fading: Vec::new(),
+        traces: Vec::new(),
         guide,
-    })
+    };
+    for r in results {
+        let block = r?;
+        outcome.rows.extend(block.rows);
+        outcome.retention.extend(block.retention);
+        outcome.traces.extend(block.traces);
+        outcome.fading.extend(block.fading);
+    }
+    Ok(outcome)
 }
 
 fn build(
@@ -308,7 +360,25 @@ fn build(
 }
 
 type Templates = Vec<Vec<(Scenario, Scenario)>>;
-type BlockOutput = (Vec<TrialRow>, Vec<Trace>);
+
+/// What every block reads: the spec, the conditions and targets, each (condition, target)
+/// template with its neutral form, and the freehand template per target (retention).
+struct Plan<'a> {
+    spec: &'a ExperimentSpec,
+    conditions: &'a [Condition],
+    targets: &'a [Target],
+    templates: &'a Templates,
+    freehand: &'a [Scenario],
+}
+
+/// What one block (a subject in a condition) produced.
+#[derive(Default)]
+struct BlockOutput {
+    rows: Vec<TrialRow>,
+    retention: Vec<TrialRow>,
+    traces: Vec<Trace>,
+    fading: Vec<FadingStep>,
+}
 
 /// A block's subject: its operator drawn from the population with the block's seeds.
 fn block_operator(
@@ -375,18 +445,96 @@ fn target_index(spec: &ExperimentSpec, targets: &[Target], subject: usize, trial
 }
 
 fn run_block(
-    spec: &ExperimentSpec,
-    conditions: &[Condition],
-    targets: &[Target],
-    templates: &Templates,
+    plan: &Plan<'_>,
     block: &Block,
     trial_done: &dyn Fn(),
 ) -> Result<BlockOutput, ExperimentError> {
-    let condition = conditions[block.condition_index];
-    let (_, neutral) = &templates[block.condition_index][0];
-    let mut operator = block_operator(spec, &templates[block.condition_index][0].0, block)?;
+    let spec = plan.spec;
+    let condition = plan.conditions[block.condition_index];
+    let templates = &plan.templates[block.condition_index];
+    let mut operator = block_operator(spec, &templates[0].0, block)?;
+    familiarise(spec, &templates[0].1, &mut operator);
 
-    // Familiarisation on the fixture's neutral form: the operator learns its resistance.
+    let traced = block.subject < spec.traced_subjects;
+    let mut out = BlockOutput::default();
+    let mut fading = condition
+        .fading
+        .then(|| fade::Schedule::new(&spec.config.protocol));
+    let (subject, name) = (block.subject + 1, condition.name());
+    for trial in 0..spec.trials {
+        let target_index = target_index(spec, plan.targets, block.subject, trial);
+        let template = &templates[target_index].0;
+        let faded = fading.as_ref().map(|f| f.apply(template)).transpose()?;
+        let template = faded.as_ref().unwrap_or(template);
+        let mut samples = Vec::new();
+        let metrics = training_trial(
+            spec,
+            template,
+            &mut operator,
+            traced.then_some(&mut samples),
+        );
+        if let Some(schedule) = fading.as_mut() {
+            out.fading.push(FadingStep {
+                subject,
+                trial: trial + 1,
+                level: schedule.level(),
+                err: metrics.err,
+            });
+            schedule.update(metrics.err);
+        }
+        out.rows.push(TrialRow {
+            subject,
+            condition: name,
+            trial: trial + 1,
+            profile: plan.targets[target_index].label.clone(),
+            metrics,
+        });
+        if traced {
+            out.traces.push(Trace {
+                subject,
+                condition: name,
+                trial: trial + 1,
+                samples,
+            });
+        }
+        trial_done();
+    }
+    // Retention: freehand, nothing shown, nothing learnt from the trial itself. First a
+    // familiarisation on the freehand device, as before training: the operator learns
+    // that the resistance is gone (its speed belief is kept), so what is measured is the
+    // speed it learnt, not an after-effect of the fixture's load.
+    if spec.config.protocol.retention_trials > 0 {
+        familiarise(spec, &plan.freehand[0], &mut operator);
+    }
+    for r in 0..spec.config.protocol.retention_trials {
+        let trial = spec.trials + r;
+        let target_index = target_index(spec, plan.targets, block.subject, trial);
+        if spec.kind == ExperimentKind::Circle {
+            operator.reset_belief();
+        }
+        let template = &plan.freehand[target_index];
+        let target = template.controller.field().speed_profile().clone();
+        let setup = trial::TrialSetup {
+            template,
+            target: &target,
+            laps: laps(spec),
+            timeout: timeout_for(spec, template),
+            lesson: PassLesson::Nothing,
+        };
+        out.retention.push(TrialRow {
+            subject,
+            condition: name,
+            trial: trial + 1,
+            profile: plan.targets[target_index].label.clone(),
+            metrics: trial::run_trial(&setup, &mut operator, None),
+        });
+        trial_done();
+    }
+    Ok(out)
+}
+
+/// Familiarisation on the fixture's neutral form: the operator learns its resistance.
+fn familiarise(spec: &ExperimentSpec, neutral: &Scenario, operator: &mut Operator) {
     for _ in 0..spec.config.protocol.familiarisation_passes {
         let target = neutral.controller.field().speed_profile().clone();
         let setup = trial::TrialSetup {
@@ -396,53 +544,36 @@ fn run_block(
             timeout: timeout_for(spec, neutral),
             lesson: PassLesson::Familiarise,
         };
-        trial::run_trial(&setup, &mut operator, None);
+        trial::run_trial(&setup, operator, None);
     }
+}
 
-    let traced = block.subject < spec.traced_subjects;
-    let mut rows = Vec::with_capacity(spec.trials);
-    let mut traces = Vec::new();
-    for trial in 0..spec.trials {
-        let target_index = target_index(spec, targets, block.subject, trial);
-        if spec.kind == ExperimentKind::Circle {
-            // A new, unknown profile: the operator starts again from its own speed.
-            operator.reset_belief();
-        }
-        let (template, _) = &templates[block.condition_index][target_index];
-        let target = template.controller.field().speed_profile().clone();
-        let lesson = if spec.kind.displays_target() {
-            PassLesson::Shown(&target)
-        } else {
-            PassLesson::FeltSpeed
-        };
-        let setup = trial::TrialSetup {
-            template,
-            target: &target,
-            laps: laps(spec),
-            timeout: timeout_for(spec, template),
-            lesson,
-        };
-        let mut samples = Vec::new();
-        let metrics = trial::run_trial(&setup, &mut operator, traced.then_some(&mut samples));
-        let (subject, name) = (block.subject + 1, condition.name());
-        rows.push(TrialRow {
-            subject,
-            condition: name,
-            trial: trial + 1,
-            profile: targets[target_index].label.clone(),
-            metrics,
-        });
-        if traced {
-            traces.push(Trace {
-                subject,
-                condition: name,
-                trial: trial + 1,
-                samples,
-            });
-        }
-        trial_done();
+/// One training trial on `template`: the operator learns from it (toward the displayed
+/// target where there is one, else toward the speed it felt).
+fn training_trial(
+    spec: &ExperimentSpec,
+    template: &Scenario,
+    operator: &mut Operator,
+    trace: Option<&mut Vec<TraceSample>>,
+) -> TrialMetrics {
+    if spec.kind == ExperimentKind::Circle {
+        // A new, unknown profile: the operator starts again from its own speed.
+        operator.reset_belief();
     }
-    Ok((rows, traces))
+    let target = template.controller.field().speed_profile().clone();
+    let lesson = if spec.kind.displays_target() {
+        PassLesson::Shown(&target)
+    } else {
+        PassLesson::FeltSpeed
+    };
+    let setup = trial::TrialSetup {
+        template,
+        target: &target,
+        laps: laps(spec),
+        timeout: timeout_for(spec, template),
+        lesson,
+    };
+    trial::run_trial(&setup, operator, trace)
 }
 
 /// Length over duration of a profile on a path of length `l` (the mean moving speed).

@@ -67,13 +67,17 @@ impl ExperimentKind {
     }
 }
 
-/// A fixture with speed guidance on or off.
+/// A fixture with speed guidance on or off, and with its gains faded trial by trial or
+/// held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Condition {
     /// The fixture.
     pub fixture: FixtureKind,
     /// Speed guidance on.
     pub speed_guidance: bool,
+    /// Guidance as needed: the gains fade while the trainee's Err stays under the
+    /// threshold and come back when it rises (`[protocol] fading_*`).
+    pub fading: bool,
 }
 
 impl Condition {
@@ -81,11 +85,19 @@ impl Condition {
     pub const FREEHAND: Condition = Condition {
         fixture: FixtureKind::None,
         speed_guidance: false,
+        fading: false,
     };
     /// Passive fixture with speed guidance.
     pub const PASSIVE_SG: Condition = Condition {
         fixture: FixtureKind::Passive,
         speed_guidance: true,
+        fading: false,
+    };
+    /// The passive fixture with speed guidance, faded as the trainee learns.
+    pub const FADING: Condition = Condition {
+        fixture: FixtureKind::Passive,
+        speed_guidance: true,
+        fading: true,
     };
     /// The five conditions of tests 1 and 3.
     pub const FIVE: [Condition; 5] = [
@@ -93,20 +105,26 @@ impl Condition {
         Condition {
             fixture: FixtureKind::Passive,
             speed_guidance: false,
+            fading: false,
         },
         Condition::PASSIVE_SG,
         Condition {
             fixture: FixtureKind::Active,
             speed_guidance: false,
+            fading: false,
         },
         Condition {
             fixture: FixtureKind::Active,
             speed_guidance: true,
+            fading: false,
         },
     ];
 
     /// A short name for tables and files: `freehand`, `passive`, `passive+sg`, ...
     pub fn name(&self) -> &'static str {
+        if self.fading {
+            return "fading";
+        }
         match (self.fixture, self.speed_guidance) {
             (FixtureKind::None, _) => "freehand",
             (FixtureKind::Passive, false) => "passive",
@@ -128,9 +146,11 @@ impl Condition {
                 [false, true].map(|speed_guidance| Condition {
                     fixture,
                     speed_guidance,
+                    fading: false,
                 })
             })
             .filter(|c| !(matches!(c.fixture, None | Free) && c.speed_guidance))
+            .chain([Condition::FADING])
             .collect()
     }
 
@@ -144,7 +164,10 @@ impl Condition {
     /// no speed loop); a condition without guidance is its own neutral form.
     pub fn neutral(&self) -> Condition {
         if !self.speed_guidance {
-            return *self;
+            return Condition {
+                fading: false,
+                ..*self
+            };
         }
         let fixture = match self.fixture {
             FixtureKind::Active | FixtureKind::Impedance => FixtureKind::Free,
@@ -153,7 +176,32 @@ impl Condition {
         Condition {
             fixture,
             speed_guidance: false,
+            fading: false,
         }
+    }
+
+    /// Parses a comma-separated list (`freehand,passive+sg,fading`); freehand is put
+    /// first (added if missing), since every comparison is against it.
+    pub fn parse_list(list: &str) -> Result<Vec<Condition>, ExperimentError> {
+        let mut out = vec![Condition::FREEHAND];
+        for name in list.split(',').map(str::trim) {
+            let c = Condition::parse(name).ok_or_else(|| ExperimentError::Option {
+                name: "--conditions",
+                value: name.to_string(),
+                range: format!(
+                    "a comma-separated list of {}",
+                    Condition::all()
+                        .iter()
+                        .map(|c| c.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            })?;
+            if !out.contains(&c) {
+                out.push(c);
+            }
+        }
+        Ok(out)
     }
 }
 

@@ -210,6 +210,7 @@ pub fn summary_markdown(
     outcome: &ExperimentOutcome,
     summary: &[ConditionSummary],
     command: &str,
+    seed: u64,
 ) -> String {
     let mut s = String::new();
     let (subjects, trials) = summary
@@ -239,6 +240,8 @@ pub fn summary_markdown(
     if outcome.kind == ExperimentKind::Circle {
         convergence_section(&mut s, summary);
     }
+    let retained = crate::retention::summarise(outcome, seed);
+    crate::retention::markdown(outcome, &retained, &mut s);
     let incomplete: usize = summary.iter().map(|c| c.incomplete).sum();
     let _ = writeln!(
         s,

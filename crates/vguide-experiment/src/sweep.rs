@@ -102,7 +102,9 @@ pub fn run_sweep(
             .collect::<Vec<_>>()
             .join(", ");
         let summary = match ExperimentConfig::from_table(table, std::path::Path::new(&label)) {
-            Ok(config) => {
+            Ok(mut config) => {
+                // A sweep ranks the training trials; it runs no retention block.
+                config.protocol.retention_trials = 0;
                 let spec = ExperimentSpec {
                     config,
                     traced_subjects: 0,

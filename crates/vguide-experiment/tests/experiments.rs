@@ -29,6 +29,7 @@ fn spec(kind: ExperimentKind, sets: &[(&str, f64)], name: &str) -> ExperimentSpe
         guide: None,
         work_dir: work_dir(name),
         traced_subjects: 0,
+        conditions: None,
     }
 }
 

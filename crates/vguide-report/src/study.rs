@@ -34,10 +34,15 @@ pub fn run_study(
     let results = out.join("results.csv");
     report::write_results(&results, &outcome.rows)?;
     let md_path = out.join("summary.md");
-    let md = report::summary_markdown(&outcome, &summary, command_line);
+    let md = report::summary_markdown(&outcome, &summary, command_line, spec.seed);
     std::fs::write(&md_path, &md).map_err(io(&md_path))?;
     figures(out, &outcome, &summary)?;
     let mut written = vec![results, md_path];
+    if !outcome.retention.is_empty() {
+        let path = out.join("retention.csv");
+        report::write_results(&path, &outcome.retention)?;
+        written.push(path);
+    }
     for name in [
         "fig4_speed_vs_position.png",
         "fig5_speed_vs_time.png",

@@ -39,7 +39,7 @@ pub fn run_sweep(
         return Err(ReportError::TooBig {
             what: format!(
                 "a grid of {grid} points would run {} trials",
-                grid * spec.subjects * spec.trials * spec.kind.conditions().len()
+                grid * spec.subjects * spec.trials * spec.conditions().len()
             ),
             limit: format!("{MAX_UNFORCED_GRID} grid points"),
         });

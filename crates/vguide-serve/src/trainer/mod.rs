@@ -86,6 +86,7 @@ fn condition_of(s: &ScenarioConfig) -> Condition {
     Condition {
         fixture: s.fixture.kind,
         speed_guidance: s.fixture.speed_guidance && s.fixture.kind != FixtureKind::None,
+        fading: false,
     }
 }
 
