@@ -107,13 +107,13 @@ pub struct PassiveParams {
 
 impl PassiveParams {
     /// Table I's gains (`k_v = 1`, `k_sv = 1 s/m`) with speed guidance, `k_τ = 0.25` and
-    /// `k_δ` clamped to [0.01, 10]: a starting point to override field by field.
+    /// `k_δ` clamped to [0.2, 10] (a floor the sampled loop is stable at: method §5): a starting point to override field by field.
     pub const TABLE_I: PassiveParams = PassiveParams {
         speed_guidance: true,
         k_v: 1.0,
         k_sv: 1.0,
         k_tau: 0.25,
-        k_delta_min: 0.01,
+        k_delta_min: 0.2,
         k_delta_max: 10.0,
     };
 

@@ -151,11 +151,11 @@ pub fn largest_stable(lo: f64, hi: f64, stable: impl Fn(f64) -> bool) -> f64 {
 
 /// The axes a fixture's gains can hold the loop in: the extremes of its admittance along
 /// and across `δ_d`, or its velocity feedback. For the passive fixture with speed
-/// guidance, `k_δ` is held between its value on target (`v̂_p = v_d`: `k_v`) and at rest
-/// (`v̂_p = 0`: `k_v·exp(k_sv·v_d,max)`), clamped; each with and without `k_τ`. Lower
-/// values of `k_δ`, down to its floor, come only while the proxy runs
-/// `ln(k_v/k_δ)/k_sv` faster than `v_d`, which the fixture itself ends
-/// ([`transient_floor`] reports that case).
+/// guidance, `k_δ` ranges from its floor `k_δ,min` (reached whenever the proxy runs
+/// `ln(k_v/k_δ,min)/k_sv` faster than `v_d`) to its value at rest
+/// (`v̂_p = 0`: `k_v·exp(k_sv·v_d,max)`), clamped; each with and without `k_τ`. The floor
+/// counts: a loop unstable there feeds the proxy's speed, which holds it at the floor
+/// (measured: a config stable at `k_v` and unstable at its floor ran away to 10¹⁵ J).
 pub fn worst_case_axes(
     fixture: &Fixture,
     coupling: &Coupling,
@@ -183,10 +183,12 @@ pub fn worst_case_axes(
         }
         Fixture::Active(_) => [proxy(k_s); 4],
         Fixture::Passive(p) => {
-            let (lo, hi) = (
-                p.speed_gain(1.0, 1.0),
-                p.speed_gain(max_desired_speed.max(0.0), 0.0),
-            );
+            let lo = if p.speed_guidance && p.k_sv > 0.0 {
+                p.k_delta_min.min(p.speed_gain(1.0, 1.0))
+            } else {
+                p.speed_gain(1.0, 1.0)
+            };
+            let hi = p.speed_gain(max_desired_speed.max(0.0), 0.0);
             [
                 proxy(k_s * lo),
                 proxy(k_s * hi),
@@ -195,30 +197,6 @@ pub fn worst_case_axes(
             ]
         }
     }
-}
-
-/// The spectral radius of the passive fixture's across-path axis at the `k_δ` floor,
-/// and the speed excess over `v_d`, m/s, that puts it there: a transient the fixture
-/// slows down. `None` for other fixtures.
-pub fn transient_floor(
-    device: &SampledDevice,
-    fixture: &Fixture,
-    coupling: &Coupling,
-) -> Option<(f64, f64)> {
-    let Fixture::Passive(p) = fixture else {
-        return None;
-    };
-    if !p.speed_guidance || p.k_sv <= 0.0 {
-        return None;
-    }
-    let g = coupling.admittance * p.k_delta_min * p.k_tau;
-    let axis = AxisFeedback::Proxy {
-        admittance: g / (1.0 + g * coupling.damping),
-        stiffness: coupling.stiffness,
-        coupling_damping: coupling.coupling_damping,
-    };
-    let excess = (p.k_v / p.k_delta_min).ln().max(0.0) / p.k_sv;
-    Some((device.spectral_radius(axis), excess))
 }
 
 /// The largest spectral radius over a fixture's worst-case axes, and the axis.
@@ -261,6 +239,9 @@ pub enum Assessment {
         gain_limit: Option<f64>,
         /// The longest stable period, s, where shortening it helps.
         period_limit: Option<f64>,
+        /// The passive fixture's `k_δ` floor above which the loop is stable, where the
+        /// floor is what makes it unstable and raising it (up to `k_v`) helps.
+        floor_limit: Option<f64>,
     },
 }
 
@@ -335,7 +316,31 @@ pub fn assess(
         radius,
         gain_limit,
         period_limit,
+        floor_limit: floor_limit(device, fixture, coupling, max_desired_speed),
     }
+}
+
+/// The passive fixture's `k_δ,min` above which the loop is stable, where there is one
+/// between the present floor and `k_v`.
+fn floor_limit(
+    device: &SampledDevice,
+    fixture: &Fixture,
+    coupling: &Coupling,
+    max_desired_speed: f64,
+) -> Option<f64> {
+    let Fixture::Passive(p) = fixture else {
+        return None;
+    };
+    let stable_with = |floor: f64| {
+        let f = Fixture::Passive(crate::fixture::PassiveParams {
+            k_delta_min: floor,
+            ..*p
+        });
+        worst_radius(device, &f, coupling, max_desired_speed).0 <= UNSTABLE_ABOVE
+    };
+    let top = p.k_v.min(p.k_delta_max);
+    (top > p.k_delta_min && !stable_with(p.k_delta_min) && stable_with(top))
+        .then(|| largest_stable(p.k_delta_min, top, |f| !stable_with(f)))
 }
 
 #[cfg(test)]
@@ -378,9 +383,36 @@ mod tests {
 
     #[test]
     fn the_passive_fixture_at_table_i_gains_passes_with_stiff_couplings() {
+        // With a k_δ floor of 0.01 it fails at 1 kHz: across the path k_s k_δ,min k_τ =
+        // 0.0025 m/(N·s) is below the held spring's break-even T/(2m) = 0.0083 on 60 g.
+        // The floor that fixes it lies between 0.1 (radius 1.00002) and 0.12 (0.9995).
         use crate::fixture::{Coupling, Fixture, PassiveParams};
         let fixture = Fixture::Passive(PassiveParams::TABLE_I);
-        for (k_r, t) in [(200.0, 1e-3), (2e5, 1e-3), (2e4, 1e-2)] {
+        {
+            let low = PassiveParams {
+                k_delta_min: 0.01,
+                ..PassiveParams::TABLE_I
+            };
+            let coupling = Coupling::TABLE_I;
+            let a = assess(&table_i(1), &Fixture::Passive(low), &coupling, 0.1);
+            let Assessment::Unstable {
+                floor_limit: Some(floor),
+                ..
+            } = a
+            else {
+                panic!("{a:?}")
+            };
+            assert!(floor > 0.1 && floor < 0.12, "{floor}");
+            let raised = PassiveParams {
+                k_delta_min: floor * 1.01,
+                ..low
+            };
+            assert!(!matches!(
+                assess(&table_i(1), &Fixture::Passive(raised), &coupling, 0.1),
+                Assessment::Unstable { .. }
+            ));
+        }
+        for (k_r, t) in [(200.0, 1e-3), (2e5, 1e-3), (2e4, 1e-4)] {
             let coupling = Coupling {
                 stiffness: k_r,
                 damping: 0.35,

@@ -21,7 +21,7 @@ substeps = 4
 [fixture]
 k_pf = 1.5
 k_sv = 20.0
-k_delta_min = 0.1
+k_delta_min = 0.2
 k_delta_max = 10.0
 speed_filter_hz = 10.0
 "#;

@@ -109,9 +109,15 @@ pub fn exact_linear_step(m: f64, b: f64, v0: &Vector, f: &Vector, h: f64) -> (Ve
         let dx = v0 * h + (f - v0 * b) * (h * h / (2.0 * m)) * (1.0 - u / 3.0);
         return (dx, v);
     }
-    let decay = (-u).exp();
-    let v_inf = f / b;
-    let v = v_inf + (v0 - v_inf) * decay;
-    let dx = v_inf * h + (v0 - v_inf) * (m / b) * (1.0 - decay);
+    // Written without the terminal velocity f/b, which is huge for light damping and
+    // cancels: 1 − e^{−u} by expm1, and u − (1 − e^{−u}) by its series for small u.
+    let gone = -(-u).exp_m1();
+    let excess = if u < 1e-3 {
+        u * u * (0.5 - u * (1.0 / 6.0 - u * (1.0 / 24.0 - u / 120.0)))
+    } else {
+        u - gone
+    };
+    let v = v0 * (1.0 - gone) + f * (gone / b);
+    let dx = v0 * (m / b * gone) + f * (m / (b * b) * excess);
     (dx, v)
 }

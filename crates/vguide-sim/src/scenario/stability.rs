@@ -61,8 +61,14 @@ impl ScenarioConfig {
                 radius,
                 gain_limit,
                 period_limit,
+                floor_limit,
             } => {
                 let mut fixes = Vec::new();
+                if let Some(f) = floor_limit {
+                    fixes.push(format!(
+                        "raise fixture.k_delta_min above {f:.4} (the passive gain's floor, reached whenever the proxy runs faster than v_d)"
+                    ));
+                }
                 if let Some(g) = gain_limit {
                     fixes.push(format!("lower {name} below its limit of {g:.4} {unit}"));
                 }

@@ -252,7 +252,7 @@ pub struct FixtureConfig {
     pub k_tau: f64,
     /// `k_c`, 1/m. Default 50.
     pub k_c: f64,
-    /// Lower clamp of `k_δ`. Default 0.01.
+    /// Lower clamp of `k_δ`. Default 0.2.
     pub k_delta_min: f64,
     /// Upper clamp of `k_δ`. Default 10.
     pub k_delta_max: f64,
@@ -277,7 +277,7 @@ impl Default for FixtureConfig {
             k_sv: 1.0,
             k_tau: 0.25,
             k_c: 50.0,
-            k_delta_min: 0.01,
+            k_delta_min: 0.2,
             k_delta_max: 10.0,
             field_at: FieldAtConfig::Master,
             speed_filter_hz: 0.0,
