@@ -13,6 +13,8 @@
 //! spring's initial store. Both come from the held force: within a tick the device moves
 //! while the force stays what the spring was at the tick's start.
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use vguide_core::prelude::*;
 use vguide_core::stability::{self, Assessment, SampledDevice};
 use vguide_device::passivity::{PassivityMode, PassivityObserver};
@@ -20,8 +22,13 @@ use vguide_sim::Scenario;
 use vguide_sim::device::{DeviceParams, SimDevice};
 use vguide_sim::input::HandInput;
 
-mod common;
-use common::Draw;
+/// Uniform draws in `[lo, hi)` from a seeded stream.
+struct Draw(ChaCha8Rng);
+impl Draw {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0.random_range(lo..hi)
+    }
+}
 
 #[derive(Debug, Clone, Copy)]
 struct Case {
@@ -36,7 +43,7 @@ struct Case {
 }
 
 fn draw(d: &mut Draw) -> Case {
-    let mut coin = |d: &mut Draw| d.uniform(0.0, 1.0) < 0.5;
+    let coin = |d: &mut Draw| d.uniform(0.0, 1.0) < 0.5;
     let damping = if coin(d) { 0.0 } else { d.uniform(0.0, 1.0) };
     let coupling_damping = if coin(d) { 0.0 } else { d.uniform(0.0, 2.0) };
     let vector =
@@ -181,7 +188,7 @@ fn measure(c: &Case) -> Measured {
 
 #[test]
 fn checked_passive_loops_never_gain_energy_over_a_second_and_the_observer_agrees() {
-    let mut d = Draw(14);
+    let mut d = Draw(ChaCha8Rng::seed_from_u64(14));
     let mut cases = Vec::new();
     let mut refused = 0;
     while cases.len() < 10_000 {
