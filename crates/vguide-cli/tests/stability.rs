@@ -132,3 +132,88 @@ fn unchecked_runs_an_unstable_loop_whose_force_stays_saturated_and_finite() {
     // It chatters up to the device's 3.3 N limit and never beyond.
     assert!(top <= 3.3 + 1e-9 && top > 1.0, "{top}");
 }
+
+/// The same loop in a real-time session with `[safety] passivity = "control"`: the log
+/// says when the passivity controller began to act, and every force stays finite and
+/// within the device's limit. (The energy bound is tested on the simulator's fixed
+/// period, vguide-sim/tests/passivity.rs: a real-time tick's length varies.)
+#[test]
+fn a_session_forced_through_logs_the_passivity_controller_acting() {
+    let dir = scratch("session-pc");
+    // Moving near v_d from the start (0.15 N requested), so safe engage passes; a
+    // 0.01 N sway of the hand keeps an error for the loop's instability to grow from.
+    let config = dir.join("impedance.toml");
+    std::fs::write(
+        &config,
+        r#"
+[path]
+kind = "line"
+start = [0.0, 0.0, 0.0]
+end = [0.19, 0.0, 0.0]
+[speed]
+kind = "constant"
+value = 0.04
+[fixture]
+kind = "impedance"
+k_pf = 150.0
+[safety]
+passivity = "control"
+[input]
+kind = "sinusoid"
+magnitude = 0.01
+frequency = 3.0
+direction = [0.0, 1.0, 0.0]
+[initial]
+position = [0.0, 0.0, 0.0]
+velocity = [0.041, 0.0, 0.0]
+"#,
+    )
+    .unwrap();
+    let log = dir.join("s.mcap");
+    let out = vguide()
+        .args(["run", "--unchecked", "--realtime", "off", "--duration", "2"])
+        .arg("--config")
+        .arg(&config)
+        .arg("--log")
+        .arg(&log)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("--unchecked: the sampled loop is unstable"),
+        "{text}"
+    );
+    let summary = vguide()
+        .args(["log", "summary"])
+        .arg(&log)
+        .output()
+        .unwrap();
+    let summary = String::from_utf8_lossy(&summary.stdout);
+    println!("{summary}");
+    assert!(summary.contains("passivity controller acting"), "{summary}");
+    let csv = dir.join("s.csv");
+    assert!(
+        vguide()
+            .args(["log", "export", "--csv"])
+            .arg(&csv)
+            .arg(&log)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let mut reader = csv::Reader::from_path(&csv).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (fx, scale) = (col("fcm_x"), col("pc_scale"));
+    let mut acted = false;
+    for row in reader.records() {
+        let row = row.unwrap();
+        let f: Vec<f64> = (fx..fx + 3).map(|i| row[i].parse().unwrap()).collect();
+        let n = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        assert!(n.is_finite() && n <= 3.3 + 1e-9, "{n}");
+        acted |= row[scale].parse::<f64>().unwrap() < 1.0;
+    }
+    assert!(acted, "the force was scaled");
+}

@@ -8,9 +8,17 @@
 //! device has put into the controller. A controller that starts with nothing stored is
 //! passive at the port while `E_obs ≥ 0`.
 //!
-//! The controller, when on, adds a damping force `−α v` in a tick that starts with
-//! `E_obs < 0`, with `α = −E_obs / (T |v|²)` bounded by `max_damping`: what the loop
-//! generated is dissipated at once, and the next tick's `ΔW` accounts for it.
+//! The controller, when on, acts in two ways in a tick that starts with `E_obs < 0`:
+//!
+//! - an adaptive damper `−α v`, `α = −E_obs / (T |v|²)` bounded by `max_damping`, which
+//!   dissipates what the loop generated when the motion is slow against the tick;
+//! - a force scale `β ∈ [0, 1]` on everything it sends, halved after each tick that
+//!   delivered energy while `E_obs < 0`. In a chatter at the sampling frequency the
+//!   velocity at a tick's start says little about the tick's displacement, so no damper on
+//!   it can cancel the exchange, and a strong one adds to it; what ends such a loop is
+//!   less force. Halving bounds the deficit: after the first generating tick at most the
+//!   sum of a halving series more, twice one tick's exchange. `β` recovers toward 1 over
+//!   [`RECOVER_S`] once `E_obs ≥ 0` again (the user has put energy back).
 
 use vguide_core::path::{Point, Vector};
 
@@ -34,6 +42,8 @@ pub struct PassivityOutput {
     pub energy_j: f64,
     /// The controller's damping `α` this tick, N·s/m (0 when it did not act).
     pub damping: f64,
+    /// The controller's force scale `β` this tick (1 when it did not act).
+    pub scale: f64,
 }
 
 /// The observer and controller.
@@ -42,8 +52,12 @@ pub struct PassivityObserver {
     mode: PassivityMode,
     max_damping: f64,
     energy_j: f64,
+    scale: f64,
     last: Option<(Point, Vector)>,
 }
+
+/// Time the force scale takes to recover from 0 to 1 once the port is passive again, s.
+pub const RECOVER_S: f64 = 0.5;
 
 /// Speeds below this are treated as rest: no damping can dissipate there, m/s.
 const REST_M_PER_S: f64 = 1e-6;
@@ -55,6 +69,7 @@ impl PassivityObserver {
             mode,
             max_damping,
             energy_j: 0.0,
+            scale: 1.0,
             last: None,
         }
     }
@@ -67,6 +82,7 @@ impl PassivityObserver {
     /// Starts over (after a reset: the stored energy is forgotten, not the motion).
     pub fn clear(&mut self) {
         self.energy_j = 0.0;
+        self.scale = 1.0;
         self.last = None;
     }
 
@@ -80,8 +96,9 @@ impl PassivityObserver {
         dt: f64,
         limit_n: f64,
     ) -> PassivityOutput {
+        let mut delivered = 0.0;
         if let Some((x, f)) = self.last {
-            let delivered = f.dot(&(position - x));
+            delivered = f.dot(&(position - x));
             if delivered.is_finite() {
                 self.energy_j -= delivered;
             }
@@ -89,13 +106,17 @@ impl PassivityObserver {
         let speed2 = velocity.norm_squared();
         let mut damping = 0.0;
         let mut out = force;
-        if self.mode == PassivityMode::Control
-            && self.energy_j < 0.0
-            && speed2 > REST_M_PER_S * REST_M_PER_S
-            && dt > 0.0
-        {
-            damping = (-self.energy_j / (dt * speed2)).min(self.max_damping);
-            out -= velocity * damping;
+        if self.mode == PassivityMode::Control {
+            if self.energy_j < 0.0 && delivered > 0.0 {
+                self.scale *= 0.5;
+            } else if self.energy_j >= 0.0 && dt > 0.0 {
+                self.scale = (self.scale + dt / RECOVER_S).min(1.0);
+            }
+            if self.energy_j < 0.0 && speed2 > REST_M_PER_S * REST_M_PER_S && dt > 0.0 {
+                damping = (-self.energy_j / (dt * speed2)).min(self.max_damping);
+                out -= velocity * damping;
+            }
+            out *= self.scale;
             let n = out.norm();
             if n > limit_n && n.is_finite() {
                 out *= limit_n / n;
@@ -109,6 +130,7 @@ impl PassivityObserver {
             force: out,
             energy_j: self.energy_j,
             damping,
+            scale: self.scale,
         }
     }
 }
@@ -149,13 +171,44 @@ mod tests {
         let v = Vector::new(0.1, 0.0, 0.0);
         p.step(&Point::origin(), &v, Vector::new(1.0, 0.0, 0.0), 1e-3, 10.0);
         let out = p.step(&Point::new(1e-4, 0.0, 0.0), &v, Vector::zeros(), 1e-3, 10.0);
-        // Deficit 1e-4 J; α = 1e-4 / (1e-3 · 0.01) = 10 N·s/m; force −1 N along x.
+        // Deficit 1e-4 J; α = 1e-4 / (1e-3 · 0.01) = 10 N·s/m, a force of −1 N along x,
+        // scaled by 1/2 since the tick before delivered energy.
         assert!((out.damping - 10.0).abs() < 1e-9, "{}", out.damping);
-        assert!((out.force.x + 1.0).abs() < 1e-9);
-        // Over the next 0.1 mm that force takes the deficit back.
+        assert_eq!(out.scale, 0.5);
+        assert!((out.force.x + 0.5).abs() < 1e-9, "{}", out.force.x);
+        // Over the next 0.1 mm that force takes back half the deficit.
         let out = p.step(&Point::new(2e-4, 0.0, 0.0), &v, Vector::zeros(), 1e-3, 10.0);
-        assert!(out.energy_j.abs() < 1e-15, "{}", out.energy_j);
-        // What is left is rounding, and so is the damping it asks for.
-        assert!(out.damping < 1e-9, "{}", out.damping);
+        assert!((out.energy_j + 0.5e-4).abs() < 1e-15, "{}", out.energy_j);
+        // That tick dissipated, so the scale holds; the damping asks for the rest.
+        assert_eq!(out.scale, 0.5);
+        assert!((out.damping - 5.0).abs() < 1e-9, "{}", out.damping);
+    }
+
+    #[test]
+    fn the_scale_halves_on_each_generating_tick_in_deficit_and_recovers_when_passive() {
+        let mut p = PassivityObserver::new(PassivityMode::Control, 0.0);
+        let (v, push) = (Vector::zeros(), Vector::new(1.0, 0.0, 0.0));
+        let mut x = 0.0;
+        let mut scales = Vec::new();
+        for _ in 0..4 {
+            let out = p.step(&Point::new(x, 0.0, 0.0), &v, push, 1e-3, 10.0);
+            scales.push(out.scale);
+            // The device moves along the force: every tick delivers energy.
+            x += 1e-3;
+        }
+        assert_eq!(scales, [1.0, 0.5, 0.25, 0.125]);
+        // Pushed back against the force (the user puts energy in), the port is passive
+        // again, and the scale climbs back by dt / RECOVER_S per tick.
+        let out = p.step(&Point::new(x - 0.03, 0.0, 0.0), &v, push, 1e-3, 10.0);
+        assert!(out.energy_j >= 0.0, "{}", out.energy_j);
+        assert!(
+            (out.scale - (0.125 + 1e-3 / RECOVER_S)).abs() < 1e-12,
+            "{}",
+            out.scale
+        );
+        assert!(
+            (out.force.x - out.scale).abs() < 1e-12,
+            "the force is scaled"
+        );
     }
 }

@@ -24,7 +24,7 @@ const fn col(name: &'static str, unit: &'static str, description: &'static str) 
 }
 
 /// Number of columns.
-pub const COLUMN_COUNT: usize = 36;
+pub const COLUMN_COUNT: usize = 37;
 
 /// Every column, in order.
 pub const COLUMNS: [Column; COLUMN_COUNT] = [
@@ -104,6 +104,11 @@ pub const COLUMNS: [Column; COLUMN_COUNT] = [
         "J",
         "energy the active fixture's tank holds after the tick (NaN without a tank)",
     ),
+    col(
+        "pc_scale",
+        "",
+        "passivity controller's force scale this tick (1 when it did not act)",
+    ),
 ];
 
 /// One servo tick.
@@ -149,6 +154,8 @@ pub struct TickRecord {
     pub pc_damping: f64,
     /// What the energy tank holds, J (NaN without a tank).
     pub tank_j: f64,
+    /// The passivity controller's force scale.
+    pub pc_scale: f64,
 }
 
 impl Default for TickRecord {
@@ -200,6 +207,7 @@ impl TickRecord {
             self.e_obs,
             self.pc_damping,
             self.tank_j,
+            self.pc_scale,
         ]);
         out
     }
@@ -228,6 +236,7 @@ impl TickRecord {
             e_obs: v[33],
             pc_damping: v[34],
             tank_j: v[35],
+            pc_scale: v[36],
         }
     }
 }
@@ -264,6 +273,7 @@ mod tests {
             e_obs: -0.25,
             pc_damping: 3.0,
             tank_j: 0.125,
+            pc_scale: 0.5,
         };
         let v = r.values();
         assert_eq!(v[column_index("speed").unwrap()], 0.5);
@@ -276,6 +286,7 @@ mod tests {
         assert_eq!(v[column_index("e_obs").unwrap()], -0.25);
         assert_eq!(v[column_index("pc_damping").unwrap()], 3.0);
         assert_eq!(v[column_index("tank_j").unwrap()], 0.125);
+        assert_eq!(v[column_index("pc_scale").unwrap()], 0.5);
         let back = TickRecord::from_values(&v);
         assert!(back.compute_us.is_nan());
         assert_eq!(

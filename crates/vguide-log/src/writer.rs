@@ -275,6 +275,17 @@ fn event_json(event: &LogEvent) -> Option<(f64, Value)> {
         LogEvent::RecoverableError { t } => {
             (t, body(t, "warning", "recoverable device error".into()))
         }
+        LogEvent::PassivityActing { t, energy_j } => (
+            t,
+            body(
+                t,
+                "passivity",
+                format!(
+                    "passivity controller acting: the loop generated {:.3e} J at the port; force scaled and damped until the port is passive again",
+                    -energy_j
+                ),
+            ),
+        ),
         LogEvent::Command { t, command } => {
             use vguide_device::command::LoopCommand;
             match command {

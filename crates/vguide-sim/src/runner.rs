@@ -65,6 +65,7 @@ impl Scenario {
             e_obs: port.energy_j,
             pc_damping: port.damping,
             tank_j: out.tank_j,
+            pc_scale: port.scale,
         }
     }
 }

@@ -65,25 +65,38 @@ fn the_controller_holds_the_energy_of_a_loop_the_check_refuses() {
     let free = unstable(PassivityMode::Observe);
     let held = unstable(PassivityMode::Control);
     let min = |r: &[Record]| r.iter().map(|r| r.e_obs).fold(f64::INFINITY, f64::min);
+    // One tick at the force limit from rest delivers F²T²/(2m) (the exact hold response):
+    // what the controller cannot see coming, since it acts on ticks already measured.
+    let (f_max, dt, mass) = (3.3, 1e-3, 0.06);
+    let one_tick = f_max * f_max * dt * dt / (2.0 * mass);
+    let epsilon = 1.1 * one_tick;
     println!(
-        "observed energy: at least {:.3e} J observed only, {:.3e} J controlled",
+        "observed energy: at least {:.3e} J observed only, {:.3e} J controlled (ε = {epsilon:.3e} J: 1.1 × one tick at the limit from rest)",
         min(&free),
         min(&held),
     );
     // The loop generates energy: the limit cycle at saturation, and the push to v_d.
-    assert!(min(&free) < -1e-4, "the observer sees it: {}", min(&free));
-    // The controller takes back part of it. Not all: in a chatter at the sampling
-    // frequency the velocity at a tick's start says little about the tick's displacement,
-    // so a damper on it cannot cancel each tick's exchange (a known limit of the
-    // observer/controller pair, reported in docs/method.md).
-    assert!(min(&held) > min(&free), "{} vs {}", min(&held), min(&free));
     assert!(
-        held.iter().any(|r| r.pc_damping > 0.0),
+        min(&free) < -2.5 * epsilon,
+        "the observer sees it: {}",
+        min(&free)
+    );
+    // The controller holds it within a tick's exchange: after the first tick that
+    // delivers in deficit it halves the force on each such tick.
+    assert!(min(&held) >= -epsilon, "{} < −ε = {}", min(&held), -epsilon);
+    assert!(
+        held.iter().any(|r| r.pc_scale < 1.0),
         "the controller acted"
     );
+    // After it acted the observed energy never fell further by more than rounding.
+    let first = held.iter().position(|r| r.pc_scale < 1.0).unwrap();
+    let at = held[first].e_obs;
+    let lowest_after = min(&held[first..]);
     assert!(
-        held.iter()
-            .all(|r| r.pc_damping <= 100.0 && r.fcm.norm() <= 3.3 + 1e-12)
+        lowest_after >= at - 0.1 * one_tick,
+        "{lowest_after} after {at}"
     );
-    assert!(held.iter().all(|r| r.fcm.iter().all(|c| c.is_finite())));
+    assert!(held.iter().all(|r| r.pc_damping <= 100.0
+        && r.fcm.norm() <= f_max + 1e-12
+        && r.fcm.iter().all(|c| c.is_finite())));
 }

@@ -58,6 +58,7 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     dropped: u64,
     ticks: u64,
     reached_end: bool,
+    passivity_acting: bool,
 }
 
 impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
@@ -100,6 +101,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             dropped: 0,
             ticks: 0,
             reached_end: false,
+            passivity_acting: false,
         }
     }
 
@@ -272,6 +274,14 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             dt,
             self.supervisor.force_limit(),
         );
+        let acting = port.scale < 1.0 || port.damping > 0.0;
+        if acting && !self.passivity_acting {
+            self.emit(LogEvent::PassivityActing {
+                t,
+                energy_j: port.energy_j,
+            });
+        }
+        self.passivity_acting = acting;
         let force = if self.supervisor.fault().is_some() {
             Vector::zeros()
         } else {
@@ -314,6 +324,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             e_obs: port.energy_j,
             pc_damping: port.damping,
             tank_j: out.tank_j,
+            pc_scale: port.scale,
         };
         if !period.is_zero() {
             self.period_hist.record(period_ns);

@@ -26,6 +26,13 @@ pub enum LogEvent {
         /// Seconds since start.
         t: f64,
     },
+    /// The passivity controller began to act: the loop had generated energy.
+    PassivityActing {
+        /// Seconds since start.
+        t: f64,
+        /// The observed energy then, J (negative).
+        energy_j: f64,
+    },
     /// A recoverable device error (the loop went on).
     RecoverableError {
         /// Seconds since start.
