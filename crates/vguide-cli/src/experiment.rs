@@ -57,6 +57,10 @@ pub struct Args {
     /// own, as in the paper.
     #[arg(long, value_name = "A,B,...")]
     pub conditions: Option<String>,
+    /// Replace the results of an earlier study in --out (without it such a folder is
+    /// refused, and nothing is written).
+    #[arg(long)]
+    pub force: bool,
     #[command(flatten)]
     pub common: Common,
 }
@@ -93,6 +97,7 @@ impl Common {
         kind: ExperimentKind,
         table: toml::Table,
         conditions: Option<&str>,
+        replace: bool,
     ) -> Result<ExperimentSpec> {
         let options = SpecOptions {
             kind,
@@ -105,6 +110,7 @@ impl Common {
             conditions: conditions
                 .map(vguide_experiment::Condition::parse_list)
                 .transpose()?,
+            replace,
         };
         Ok(ExperimentSpec::new(&options, table)?)
     }
@@ -123,6 +129,7 @@ pub fn run(args: &Args) -> Result<()> {
         ExperimentKind::parse(&args.name)?,
         common.table()?,
         args.conditions.as_deref(),
+        args.force,
     )?;
     let progress = Progress::new("trials", common.quiet);
     let started = Instant::now();
@@ -161,7 +168,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
         .collect::<Result<_, _>>()?;
     vguide_experiment::sweep::focus_condition(kind, args.condition.as_deref())?;
     let table = common.table()?;
-    let spec = common.spec(kind, table.clone(), None)?;
+    let spec = common.spec(kind, table.clone(), None, true)?;
     let progress = Progress::new("grid points", common.quiet);
     let sweep = vguide_report::sweep::run_sweep(
         &spec,

@@ -168,6 +168,49 @@ fn fading_with_retention_writes_the_retention_table() {
     assert_eq!(results.lines().count(), 1 + 4 * 3 * 6);
 }
 
+/// A second study into the same folder is refused before anything is written, unless
+/// `--force` is given.
+#[test]
+fn an_earlier_studys_results_are_not_overwritten_without_force() {
+    let dir = scratch("again");
+    let d = dir.to_str().unwrap();
+    let args = [
+        "experiment",
+        "speed-matching",
+        "--subjects",
+        "2",
+        "--trials",
+        "2",
+        "-q",
+        "--out",
+        d,
+    ];
+    ok(&vguide(&args));
+    let results = dir.join("results.csv");
+    let before = std::fs::read(&results).unwrap();
+    std::fs::write(&results, b"an earlier study\n").unwrap();
+    let out = vguide(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "refused");
+    assert!(
+        err.contains("--out") && err.contains("--force") && err.contains(d),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&results).unwrap(),
+        b"an earlier study\n",
+        "untouched"
+    );
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    ok(&vguide(&forced));
+    assert_eq!(
+        std::fs::read(&results).unwrap(),
+        before,
+        "replaced by the same study"
+    );
+}
+
 #[test]
 fn bad_input_exits_non_zero_and_names_the_problem() {
     let dir = scratch("bad");

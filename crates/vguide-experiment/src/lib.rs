@@ -79,6 +79,9 @@ pub struct SpecOptions {
     pub out: PathBuf,
     /// The conditions (`None`: the test's own).
     pub conditions: Option<Vec<Condition>>,
+    /// Replace the results of an earlier study in `out` (`--force`); otherwise a folder
+    /// that already holds a `results.csv` is refused.
+    pub replace: bool,
 }
 
 /// Subjects in [1, 10000] and trials in [1, 1000].
@@ -137,6 +140,14 @@ impl ExperimentSpec {
             if !g.is_file() {
                 return Err(bad("an existing guide file"));
             }
+        }
+        if !options.replace && options.out.join("results.csv").exists() {
+            return Err(ExperimentError::Option {
+                name: "--out",
+                value: options.out.display().to_string(),
+                range: "a folder without an earlier study's results.csv (--force replaces them)"
+                    .into(),
+            });
         }
         std::fs::create_dir_all(&options.out).map_err(|source| ExperimentError::Io {
             path: options.out.clone(),
