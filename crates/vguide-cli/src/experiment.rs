@@ -65,10 +65,16 @@ pub struct Args {
     pub common: Common,
 }
 
-/// Options of `vguide sweep`.
+/// Options of `vguide sweep`. (`vguide sweep merge --out DIR SHARD_DIR...` joins the
+/// folders of `--shard` runs; see `vguide sweep merge --help`.)
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
+    /// Run only this slice of the grid: points i−1, i−1+N, ... (`i/N`, 1-based). It writes
+    /// its rows of sweep.csv and shard.toml; `vguide sweep merge` joins the shards into
+    /// the sweep.csv of the whole grid, byte for byte, and draws the heat map.
+    #[arg(long, value_name = "i/N")]
+    pub shard: Option<String>,
     /// The experiment run at every grid point.
     #[arg(long, default_value = "circle")]
     pub experiment: String,
@@ -85,6 +91,22 @@ pub struct SweepArgs {
     pub force: bool,
     #[command(flatten)]
     pub common: Common,
+}
+
+/// Join the folders of `vguide sweep --shard i/N` runs (every shard once) into one
+/// sweep.csv, byte-identical to an unsharded run's, with its heat map and ranking.
+#[derive(clap::Parser)]
+#[command(name = "vguide sweep merge", bin_name = "vguide sweep merge")]
+pub struct MergeArgs {
+    /// The shards' --out folders.
+    #[arg(value_name = "SHARD_DIR", required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Where the merged sweep.csv and sweep.png go (created).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The condition the heat map and ranking show.
+    #[arg(long, value_name = "NAME")]
+    pub condition: Option<String>,
 }
 
 impl Common {
@@ -157,9 +179,30 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// Runs `vguide sweep merge`.
+pub fn run_merge(args: &MergeArgs) -> Result<()> {
+    let (shards, out) = (&args.shards, &args.out);
+    let sweep = vguide_report::sweep::merge_sweep(shards, out, args.condition.as_deref())?;
+    for line in &sweep.ranking {
+        println!("{line}");
+    }
+    eprintln!(
+        "merged {} shard folder(s), {} grid points; wrote {}/sweep.csv and sweep.png",
+        shards.len(),
+        sweep.points.len(),
+        out.display()
+    );
+    Ok(())
+}
+
 /// Runs `vguide sweep`.
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     let common = &args.common;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(vguide_experiment::shard::Shard::parse)
+        .transpose()?;
     let kind = ExperimentKind::parse(&args.experiment)?;
     let axes: Vec<Axis> = args
         .vary
@@ -170,24 +213,29 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     let table = common.table()?;
     let spec = common.spec(kind, table.clone(), None, true)?;
     let progress = Progress::new("grid points", common.quiet);
-    let sweep = vguide_report::sweep::run_sweep(
-        &spec,
-        &table,
-        &axes,
-        args.condition.as_deref(),
-        args.force,
-        common.threads,
-        &|d, t| progress.update(d, t),
-    )?;
+    let options = vguide_report::sweep::SweepOptions {
+        condition: args.condition.as_deref(),
+        force: args.force,
+        threads: common.threads,
+        shard,
+    };
+    let sweep = vguide_report::sweep::run_sweep(&spec, &table, &axes, &options, &|d, t| {
+        progress.update(d, t)
+    })?;
     progress.finish();
     for line in &sweep.ranking {
         println!("{line}");
     }
     if !common.quiet {
+        let names: Vec<String> = sweep
+            .written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
         eprintln!(
-            "{} grid points; wrote {}/sweep.csv and sweep.png",
+            "{} grid points; wrote {}",
             sweep.points.len(),
-            common.out.display()
+            names.join(", ")
         );
     }
     Ok(())

@@ -51,7 +51,8 @@ enum Command {
     /// The trainer: serve a page where a person trains, runs a study and records, on the
     /// session's device (with --device sim, the mouse is the hand).
     Serve(serve::Args),
-    /// Run an experiment over a grid of gains: sweep.csv and a heat map of mean Err.
+    /// Run an experiment over a grid of gains: sweep.csv and a heat map of mean Err
+    /// (`--shard i/N` and `vguide sweep merge` to spread it over machines).
     Sweep(experiment::SweepArgs),
     /// Serve the simulated device as a CRTK device over ROS 2 (like sawSensablePhantom), for
     /// `vguide run --device crtk` without hardware.
@@ -59,6 +60,12 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // `vguide sweep merge` has options of its own, so it is parsed apart from a sweep run.
+    let argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if argv.len() > 2 && argv[1] == "sweep" && argv[2] == "merge" {
+        let args = <experiment::MergeArgs as clap::Parser>::parse_from(&argv[2..]);
+        return finish(experiment::run_merge(&args));
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
@@ -73,6 +80,11 @@ fn main() -> ExitCode {
         Command::Serve(args) => serve::run(&args),
         Command::CrtkSim(args) => crtk_sim::run(&args),
     };
+    finish(result)
+}
+
+/// The exit status of a subcommand, its error printed with its causes.
+fn finish(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -168,6 +168,71 @@ fn fading_with_retention_writes_the_retention_table() {
     assert_eq!(results.lines().count(), 1 + 4 * 3 * 6);
 }
 
+/// A sweep cut into three shards and merged is byte-identical to the sweep run whole; a
+/// merge missing a shard is refused and writes nothing.
+#[test]
+fn a_sharded_sweep_merges_into_the_unsharded_sweep_byte_for_byte() {
+    let dir = scratch("shards");
+    let grid = [
+        "sweep",
+        "--experiment",
+        "circle",
+        "--vary",
+        "k_tau=0.25:1:3",
+        "--vary",
+        "k_sv=0:20:2",
+        "--subjects",
+        "2",
+        "--trials",
+        "2",
+        "-q",
+        "--out",
+    ];
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = grid.to_vec();
+        let out = out.to_str().unwrap().to_string();
+        args.push(&out);
+        args.extend_from_slice(extra);
+        ok(&vguide(&args));
+    };
+    let whole = dir.join("whole");
+    run(&whole, &[]);
+    let shards: Vec<PathBuf> = (1..=3).map(|i| dir.join(format!("shard{i}"))).collect();
+    for (i, shard) in shards.iter().enumerate() {
+        run(shard, &["--shard", &format!("{}/3", i + 1)]);
+        assert!(shard.join("shard.toml").is_file());
+        assert!(
+            !shard.join("sweep.png").exists(),
+            "a shard draws no partial heat map"
+        );
+    }
+    let merged = dir.join("merged");
+    let paths: Vec<&str> = shards.iter().map(|p| p.to_str().unwrap()).collect();
+    let mut args = vec!["sweep", "merge", "--out", merged.to_str().unwrap()];
+    args.extend(&paths);
+    ok(&vguide(&args));
+    assert_eq!(
+        std::fs::read(merged.join("sweep.csv")).unwrap(),
+        std::fs::read(whole.join("sweep.csv")).unwrap()
+    );
+    assert!(is_png(&merged.join("sweep.png")));
+    let partial = dir.join("partial");
+    let out = vguide(&[
+        "sweep",
+        "merge",
+        "--out",
+        partial.to_str().unwrap(),
+        paths[0],
+        paths[2],
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("shard 2/3 is missing"),
+        "{err}"
+    );
+    assert!(!partial.exists(), "nothing written");
+}
+
 /// A second study into the same folder is refused before anything is written, unless
 /// `--force` is given.
 #[test]
@@ -215,7 +280,19 @@ fn an_earlier_studys_results_are_not_overwritten_without_force() {
 fn bad_input_exits_non_zero_and_names_the_problem() {
     let dir = scratch("bad");
     let d = dir.to_str().unwrap();
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
+        (
+            &[
+                "sweep",
+                "--vary",
+                "k_sv=0:5:2",
+                "--shard",
+                "4/3",
+                "--out",
+                d,
+            ],
+            "--shard = 4/3",
+        ),
         (
             &[
                 "experiment",

@@ -65,6 +65,15 @@ pub enum ExperimentError {
         /// The simulation's error.
         source: vguide_sim::SimError,
     },
+    /// A sweep shard cannot be merged: its manifest or CSV is missing, malformed, or
+    /// disagrees with the others.
+    #[error("{path}: {message}")]
+    Shard {
+        /// The shard's file or folder.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// The demonstration could not be made into a guide.
     #[error("{context}: {source}")]
     Demo {

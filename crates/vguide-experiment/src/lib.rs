@@ -16,6 +16,7 @@ pub mod fade;
 pub mod protocol;
 pub mod report;
 pub mod retention;
+pub mod shard;
 pub mod stats;
 pub mod sweep;
 pub mod trial;

@@ -89,6 +89,37 @@ pub struct ConditionSummary {
     pub trials: usize,
 }
 
+impl ConditionSummary {
+    /// What a `sweep.csv` row keeps of a condition: its mean Err with the interval and
+    /// its incomplete trials; the other statistics are zero (a merged sweep's points).
+    pub fn from_sweep_row(
+        condition: &'static str,
+        subject_mean_err: Interval,
+        incomplete: usize,
+    ) -> Self {
+        let zero = Interval {
+            mean: 0.0,
+            lo: 0.0,
+            hi: 0.0,
+        };
+        ConditionSummary {
+            condition,
+            speed_guidance: condition.ends_with("+sg") || condition == "fading",
+            mean_err: subject_mean_err.mean,
+            sd_err: 0.0,
+            subject_mean_err,
+            vs_freehand: None,
+            better_than_freehand: 0,
+            learning_slope: zero,
+            within_trial_change: zero,
+            within_trial_ratio: 0.0,
+            incomplete,
+            subjects: 0,
+            trials: 0,
+        }
+    }
+}
+
 /// Per-condition statistics, conditions in the outcome's order; `seed` drives the bootstrap.
 pub fn summarise(outcome: &ExperimentOutcome, seed: u64) -> Vec<ConditionSummary> {
     let subjects = outcome.rows.iter().map(|r| r.subject).max().unwrap_or(0);

@@ -67,24 +67,31 @@ pub fn parse_axis(spec: &str) -> Result<Axis, ExperimentError> {
 /// One grid point's result.
 #[derive(Debug, Clone)]
 pub struct SweepPoint {
+    /// Its index in the grid (the first axis varies slowest).
+    pub index: usize,
     /// The value of each axis, in axis order.
     pub values: Vec<f64>,
     /// Per-condition statistics (`None` when the config at this point is invalid).
     pub summary: Result<Vec<ConditionSummary>, String>,
 }
 
-/// Runs `base` at every grid point (the first axis varies slowest); `progress(done, total)`
-/// counts grid points.
+/// Runs `base` at every grid point (the first axis varies slowest), or with `shard` at
+/// that shard's points only; `progress(done, total)` counts grid points.
 pub fn run_sweep(
     base_spec: &ExperimentSpec,
     base_table: &toml::Table,
     axes: &[Axis],
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
+    shard: Option<crate::shard::Shard>,
 ) -> Result<Vec<SweepPoint>, ExperimentError> {
-    let total: usize = axes.iter().map(|a| a.values.len()).product();
+    let grid: usize = axes.iter().map(|a| a.values.len()).product();
+    let indices: Vec<usize> = (0..grid)
+        .filter(|i| shard.is_none_or(|s| s.holds(*i)))
+        .collect();
+    let total = indices.len();
     let mut points = Vec::with_capacity(total);
-    for index in 0..total {
+    for (done, index) in indices.into_iter().enumerate() {
         let mut rest = index;
         let mut values = vec![0.0; axes.len()];
         for (i, axis) in axes.iter().enumerate().rev() {
@@ -117,8 +124,12 @@ pub fn run_sweep(
             }
             Err(e) => Err(e.to_string()),
         };
-        points.push(SweepPoint { values, summary });
-        progress(index + 1, total);
+        points.push(SweepPoint {
+            index,
+            values,
+            summary,
+        });
+        progress(done + 1, total);
     }
     Ok(points)
 }
