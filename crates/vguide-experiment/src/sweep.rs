@@ -142,18 +142,22 @@ pub fn condition<'a>(p: &'a SweepPoint, name: &str) -> Option<&'a ConditionSumma
         .and_then(|s| s.iter().find(|c| c.condition == name))
 }
 
+/// The conditions a sweep of `kind` reports (every one but freehand), in order.
+pub fn guided_conditions(kind: crate::ExperimentKind) -> Vec<&'static str> {
+    kind.conditions()
+        .iter()
+        .map(|c| c.name())
+        .filter(|n| *n != "freehand")
+        .collect()
+}
+
 /// The guided condition a sweep's heat map and ranking show: `name` where given (it must
 /// be one of the experiment's guided conditions), else the first with speed guidance.
 pub fn focus_condition(
     kind: crate::ExperimentKind,
     name: Option<&str>,
 ) -> Result<&'static str, ExperimentError> {
-    let guided: Vec<&'static str> = kind
-        .conditions()
-        .iter()
-        .map(|c| c.name())
-        .filter(|n| *n != "freehand")
-        .collect();
+    let guided = guided_conditions(kind);
     match name {
         Some(name) => {
             guided

@@ -251,13 +251,7 @@ fn sweep_shard(
     let points = py
         .detach(|| sweep::run_sweep(&spec, &table, &axes, threads, &|_, _| {}, Some(shard)))
         .map_err(value_error)?;
-    let conditions: Vec<&str> = spec
-        .kind
-        .conditions()
-        .iter()
-        .map(|c| c.name())
-        .filter(|n| *n != "freehand")
-        .collect();
+    let conditions = sweep::guided_conditions(spec.kind);
     sweep::write_csv(&out.join("sweep.csv"), &axes, &points, &conditions).map_err(value_error)?;
     shard::write_manifest(&out, shard, &axes, &points, &conditions).map_err(value_error)?;
     Ok(out)

@@ -59,13 +59,7 @@ pub fn run_sweep(
         });
     }
     let points = sweep::run_sweep(spec, table, axes, threads, progress, options.shard)?;
-    let conditions: Vec<&str> = spec
-        .kind
-        .conditions()
-        .iter()
-        .map(|c| c.name())
-        .filter(|n| *n != "freehand")
-        .collect();
+    let conditions = sweep::guided_conditions(spec.kind);
     let csv = spec.work_dir.join("sweep.csv");
     sweep::write_csv(&csv, axes, &points, &conditions)?;
     let mut written = vec![csv];
