@@ -61,6 +61,10 @@ pub struct Args {
     /// refused, and nothing is written).
     #[arg(long)]
     pub force: bool,
+    /// Also write traces.csv: every subject's every trial, sampled every 10 ticks
+    /// (subject, condition, trial, t, s, v, v_d), so the figures can be redrawn elsewhere.
+    #[arg(long)]
+    pub traces: bool,
     #[command(flatten)]
     pub common: Common,
 }
@@ -147,12 +151,15 @@ fn command_line() -> String {
 /// Runs `vguide experiment`.
 pub fn run(args: &Args) -> Result<()> {
     let common = &args.common;
-    let spec = common.spec(
+    let mut spec = common.spec(
         ExperimentKind::parse(&args.name)?,
         common.table()?,
         args.conditions.as_deref(),
         args.force,
     )?;
+    if args.traces {
+        spec.trace_everyone();
+    }
     let progress = Progress::new("trials", common.quiet);
     let started = Instant::now();
     let study = vguide_report::study::run_study(

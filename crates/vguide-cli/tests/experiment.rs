@@ -233,6 +233,57 @@ fn a_sharded_sweep_merges_into_the_unsharded_sweep_byte_for_byte() {
     assert!(!partial.exists(), "nothing written");
 }
 
+/// `--traces` writes every subject's every trial, and tracing changes no result.
+#[test]
+fn traces_hold_every_trial_and_change_no_result() {
+    let (plain, traced) = (scratch("untraced"), scratch("traced"));
+    let args = |d: &std::path::Path| {
+        let d = d.to_str().unwrap().to_string();
+        [
+            "experiment",
+            "speed-matching",
+            "--subjects",
+            "2",
+            "--trials",
+            "2",
+            "-q",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([d])
+        .collect::<Vec<String>>()
+    };
+    let run = |a: &[String]| ok(&vguide(&a.iter().map(String::as_str).collect::<Vec<_>>()));
+    run(&args(&plain));
+    let mut with = args(&traced);
+    with.push("--traces".into());
+    run(&with);
+    assert_eq!(
+        std::fs::read(plain.join("results.csv")).unwrap(),
+        std::fs::read(traced.join("results.csv")).unwrap()
+    );
+    assert!(!plain.join("traces.csv").exists(), "only when asked");
+    let mut reader = csv::Reader::from_path(traced.join("traces.csv")).unwrap();
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["subject", "condition", "trial", "t", "s", "v", "v_d"]
+    );
+    let mut trials = std::collections::BTreeMap::<(String, String, String), Vec<f64>>::new();
+    for row in reader.records() {
+        let row = row.unwrap();
+        let key = (row[0].to_string(), row[1].to_string(), row[2].to_string());
+        trials.entry(key).or_default().push(row[3].parse().unwrap());
+    }
+    // 2 subjects × 5 conditions × 2 trials, each with its time increasing.
+    assert_eq!(trials.len(), 2 * 5 * 2, "{:?}", trials.keys());
+    assert!(
+        trials
+            .values()
+            .all(|t| t.len() > 10 && t.windows(2).all(|w| w[1] > w[0]))
+    );
+}
+
 /// A second study into the same folder is refused before anything is written, unless
 /// `--force` is given.
 #[test]

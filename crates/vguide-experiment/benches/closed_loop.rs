@@ -79,6 +79,7 @@ fn closed_loop(c: &mut Criterion) {
         work_dir: dir.clone(),
         traced_subjects: 0,
         conditions: None,
+        all_traces: false,
     };
     group.bench_function("speed_matching_8_subjects_1_thread", |b| {
         b.iter(|| run_experiment(&spec, 1, &|_, _| {}).unwrap().rows.len())

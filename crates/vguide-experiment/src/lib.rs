@@ -59,6 +59,8 @@ pub struct ExperimentSpec {
     pub traced_subjects: usize,
     /// The conditions run, freehand first (`None`: the test's own, as in the paper).
     pub conditions: Option<Vec<Condition>>,
+    /// Trace every subject and write `traces.csv` (`--traces`).
+    pub all_traces: bool,
 }
 
 /// What a front end gives to make an [`ExperimentSpec`].
@@ -164,6 +166,7 @@ impl ExperimentSpec {
             work_dir: options.out.clone(),
             traced_subjects: 1,
             conditions: options.conditions.clone(),
+            all_traces: false,
         })
     }
 }
@@ -197,6 +200,12 @@ pub struct Trace {
 }
 
 impl ExperimentSpec {
+    /// Traces every subject's every trial, for `traces.csv`.
+    pub fn trace_everyone(&mut self) {
+        self.all_traces = true;
+        self.traced_subjects = self.subjects;
+    }
+
     /// The conditions run, freehand first.
     pub fn conditions(&self) -> Vec<Condition> {
         self.conditions

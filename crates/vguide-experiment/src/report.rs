@@ -57,6 +57,39 @@ pub fn write_results(path: &FsPath, rows: &[TrialRow]) -> Result<(), ExperimentE
     })
 }
 
+/// Columns of `traces.csv`, in order.
+pub const TRACE_HEADER: [&str; 7] = ["subject", "condition", "trial", "t", "s", "v", "v_d"];
+
+/// Writes every traced trial's samples (every `TRACE_EVERY` ticks): time in the trial (s),
+/// progress along the path (m), device speed and target speed (m/s).
+pub fn write_traces(path: &FsPath, traces: &[crate::Trace]) -> Result<(), ExperimentError> {
+    let csv_err = |source| ExperimentError::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+    w.write_record(TRACE_HEADER).map_err(csv_err)?;
+    for trace in traces {
+        let (subject, trial) = (trace.subject.to_string(), trace.trial.to_string());
+        for x in &trace.samples {
+            w.write_record([
+                subject.as_str(),
+                trace.condition,
+                trial.as_str(),
+                &x.t.to_string(),
+                &x.s.to_string(),
+                &x.v.to_string(),
+                &x.v_d.to_string(),
+            ])
+            .map_err(csv_err)?;
+        }
+    }
+    w.flush().map_err(|source| ExperimentError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
 /// The statistics of one condition.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConditionSummary {

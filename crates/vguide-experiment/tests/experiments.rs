@@ -30,6 +30,7 @@ fn spec(kind: ExperimentKind, sets: &[(&str, f64)], name: &str) -> ExperimentSpe
         work_dir: work_dir(name),
         traced_subjects: 0,
         conditions: None,
+        all_traces: false,
     }
 }
 

@@ -22,6 +22,7 @@ fn spec(retention: f64, name: &str) -> ExperimentSpec {
         work_dir: dir,
         traced_subjects: 0,
         conditions: Some(Condition::parse_list("passive+sg,fading").unwrap()),
+        all_traces: false,
     }
 }
 

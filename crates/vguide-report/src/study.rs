@@ -20,7 +20,8 @@ pub struct Study {
 }
 
 /// Runs `spec` on `threads` threads (0: all cores), reporting `progress(done, total)`
-/// trials, and writes its files into `spec.work_dir`. `command_line` is quoted in
+/// trials, and writes its files into `spec.work_dir` (with `traces.csv` when
+/// [`ExperimentSpec::trace_everyone`] was called). `command_line` is quoted in
 /// summary.md as the way to reproduce it.
 pub fn run_study(
     spec: &ExperimentSpec,
@@ -38,6 +39,11 @@ pub fn run_study(
     std::fs::write(&md_path, &md).map_err(io(&md_path))?;
     figures(out, &outcome, &summary)?;
     let mut written = vec![results, md_path];
+    if spec.all_traces {
+        let path = out.join("traces.csv");
+        report::write_traces(&path, &outcome.traces)?;
+        written.push(path);
+    }
     if !outcome.retention.is_empty() {
         let path = out.join("retention.csv");
         report::write_results(&path, &outcome.retention)?;
