@@ -85,10 +85,14 @@ fn a_cyclone_dds_device_is_guided_with_finite_saturated_forces_every_tick_in_ord
     assert_eq!(ticks.len(), 2500);
     let got = received(&peer);
     // One servo_cf per tick, and around them at most five zero wrenches: connect's,
-    // enable's, the loop's stop, disable's and the one at exit.
+    // enable's, the loop's stop, disable's and the one at exit; plus one from the link
+    // thread's silence guard for each gap of more than 10 ms after a tick that held a
+    // force: between ticks (a VM stall, in the tick log) or between the last tick and the
+    // loop's stop (not in it).
+    let stalls = ticks.iter().filter(|r| r.period_us > 10_000.0).count();
     assert!(
-        got.len() >= ticks.len() && got.len() <= ticks.len() + 5,
-        "{} servo_cf received for {} ticks",
+        got.len() >= ticks.len() && got.len() <= ticks.len() + 6 + stalls,
+        "{} servo_cf received for {} ticks ({stalls} gaps over 10 ms)",
         got.len(),
         ticks.len()
     );
