@@ -265,20 +265,23 @@ impl Controller {
         let a_par = dt_s * k_r * law.parallel_gain;
         let a_perp = dt_s * k_r * law.perpendicular_gain;
         let step_perp = e_perp * (a_perp / (1.0 + a_perp));
-        let v_perp = master.velocity - d * master.velocity.dot(d);
-        let k = k_r + b_c / dt_s;
-        let parallel = StepWork {
-            s0: a_par * e_par / (1.0 + a_par),
-            s1: dt_s * law.parallel_bias / (1.0 + a_par),
-            k,
-            j: k_r * e_par + b_c * master.velocity.dot(d),
-        };
-        let perpendicular_j =
-            k * step_perp.norm_squared() - (e_perp * k_r + v_perp * b_c).dot(&step_perp);
-        let beta = self
-            .tank
-            .map_or(1.0, |t| t.bias_scale(&parallel, perpendicular_j, dt_s));
-        let step = d * (parallel.s0 + beta * parallel.s1) + step_perp;
+        let beta = self.tank.map_or(1.0, |tank| {
+            let v_par = master.velocity.dot(d);
+            let k = k_r + b_c / dt_s;
+            let parallel = StepWork {
+                s0: a_par * e_par / (1.0 + a_par),
+                s1: dt_s * law.parallel_bias / (1.0 + a_par),
+                k,
+                j: k_r * e_par + b_c * v_par,
+            };
+            let v_perp = master.velocity - d * v_par;
+            let perpendicular_j =
+                k * step_perp.norm_squared() - (e_perp * k_r + v_perp * b_c).dot(&step_perp);
+            tank.bias_scale(&parallel, perpendicular_j, dt_s)
+        });
+        // Without a tank β is exactly 1, and this is the step the controller always took.
+        let step_par = (a_par * e_par + dt_s * law.parallel_bias * beta) / (1.0 + a_par);
+        let step = d * step_par + step_perp;
         let x_next = x_p + step;
         let v_next = step / dt_s;
         let force = (x_next - master.position) * k_r + (v_next - master.velocity) * b_c;
