@@ -314,17 +314,28 @@ pub fn summary_markdown(
     s
 }
 
+/// A section of `summary.md`: its heading line (`## Title` or `### Title`), an
+/// explanation, and a table's header row with its separator.
+pub(crate) fn section(s: &mut String, heading: &str, intro: &str, columns: &[&str]) {
+    let _ = writeln!(s, "\n{heading}\n");
+    let _ = writeln!(s, "{intro}\n");
+    let _ = writeln!(s, "| {} |", columns.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(columns.len()));
+}
+
 fn paired_section(s: &mut String, summary: &[ConditionSummary]) {
-    let _ = writeln!(s, "\n## Paired comparison with freehand\n");
-    let _ = writeln!(
+    section(
         s,
-        "Per subject: mean Err in the condition minus mean Err freehand. Negative is better.\n"
+        "## Paired comparison with freehand",
+        "Per subject: mean Err in the condition minus mean Err freehand. Negative is better.",
+        &[
+            "Condition",
+            "Mean difference (10⁻³ m²/s)",
+            "95% CI",
+            "Subjects better",
+            "Verdict",
+        ],
     );
-    let _ = writeln!(
-        s,
-        "| Condition | Mean difference (10⁻³ m²/s) | 95% CI | Subjects better | Verdict |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|");
     for c in summary {
         if let Some(d) = &c.vs_freehand {
             let verdict = d.side().word(
@@ -347,16 +358,17 @@ fn paired_section(s: &mut String, summary: &[ConditionSummary]) {
 }
 
 fn learning_section(s: &mut String, summary: &[ConditionSummary]) {
-    let _ = writeln!(s, "\n## Learning over trials\n");
-    let _ = writeln!(
+    section(
         s,
-        "Per subject: least-squares slope of Err on trial number. Negative: Err falls.\n"
+        "## Learning over trials",
+        "Per subject: least-squares slope of Err on trial number. Negative: Err falls.",
+        &[
+            "Condition",
+            "Slope (10⁻³ m²/s per trial)",
+            "95% CI",
+            "Trend",
+        ],
     );
-    let _ = writeln!(
-        s,
-        "| Condition | Slope (10⁻³ m²/s per trial) | 95% CI | Trend |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|");
     for c in summary {
         let l = &c.learning_slope;
         let trend = l.side().word("falls", "rises", "none clear");
@@ -373,16 +385,17 @@ fn learning_section(s: &mut String, summary: &[ConditionSummary]) {
 }
 
 fn convergence_section(s: &mut String, summary: &[ConditionSummary]) {
-    let _ = writeln!(s, "\n## Within-trial convergence\n");
-    let _ = writeln!(
+    section(
         s,
-        "Per trial: Err of the last lap minus Err of the first; the operator starts every trial from its own speed.\n"
+        "## Within-trial convergence",
+        "Per trial: Err of the last lap minus Err of the first; the operator starts every trial from its own speed.",
+        &[
+            "Condition",
+            "Last − first lap (10⁻³ m²/s)",
+            "95% CI",
+            "Mean last/first ratio",
+        ],
     );
-    let _ = writeln!(
-        s,
-        "| Condition | Last − first lap (10⁻³ m²/s) | 95% CI | Mean last/first ratio |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|");
     for c in summary {
         let d = &c.within_trial_change;
         let _ = writeln!(

@@ -94,16 +94,21 @@ pub fn markdown(outcome: &ExperimentOutcome, summary: &[RetentionSummary], s: &m
     }
     let subjects = outcome.rows.iter().map(|r| r.subject).max().unwrap_or(0);
     let n = outcome.retention.len() / (subjects * outcome.conditions.len()).max(1);
-    let _ = writeln!(s, "\n## Retention\n");
-    let _ = writeln!(
+    crate::report::section(
         s,
-        "After the training trials, {n} freehand trial(s) per subject and condition: no fixture, nothing shown, nothing learnt from them. Err in 10⁻³ m²/s, mean [95% CI] over subjects; the paired difference is against the same subjects after training freehand. Negative is better.\n"
+        "## Retention",
+        &format!(
+            "After the training trials, {n} freehand trial(s) per subject and condition: no fixture, nothing shown, nothing learnt from them. Err in 10⁻³ m²/s, mean [95% CI] over subjects; the paired difference is against the same subjects after training freehand. Negative is better."
+        ),
+        &[
+            "Trained in",
+            "End of training",
+            "Retention (freehand)",
+            "Retention − freehand-trained",
+            "Subjects better",
+            "Verdict",
+        ],
     );
-    let _ = writeln!(
-        s,
-        "| Trained in | End of training | Retention (freehand) | Retention − freehand-trained | Subjects better | Verdict |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
     for r in summary {
         let (diff, better, verdict) = match &r.vs_freehand {
             Some(d) => (
@@ -136,13 +141,12 @@ fn fading_markdown(outcome: &ExperimentOutcome, s: &mut String) {
         return;
     }
     let trials = outcome.fading.iter().map(|f| f.trial).max().unwrap_or(0);
-    let _ = writeln!(s, "\n### Fading: the guidance level by trial\n");
-    let _ = writeln!(
+    crate::report::section(
         s,
-        "1 is the full passive+sg gains, 0 a plain proxy (k_τ = 1, k_sv = 0); mean over subjects, with the range.\n"
+        "### Fading: the guidance level by trial",
+        "1 is the full passive+sg gains, 0 a plain proxy (k_τ = 1, k_sv = 0); mean over subjects, with the range.",
+        &["Trial", "Mean level", "Min", "Max"],
     );
-    let _ = writeln!(s, "| Trial | Mean level | Min | Max |");
-    let _ = writeln!(s, "|---|---|---|---|");
     for t in 1..=trials {
         let levels: Vec<f64> = outcome
             .fading
