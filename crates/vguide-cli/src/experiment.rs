@@ -65,6 +65,23 @@ pub struct Args {
     /// (subject, condition, trial, t, s, v, v_d), so the figures can be redrawn elsewhere.
     #[arg(long)]
     pub traces: bool,
+    /// What each block's familiarisation pass runs on: `neutral` (the condition with its
+    /// speed information removed; the default) or `condition` (the condition itself).
+    /// Sets [protocol] familiarisation.
+    #[arg(long, value_name = "FORM", value_parser = ["neutral", "condition"])]
+    pub familiarisation: Option<String>,
+    /// Then re-run the study over perturbed operator models (each [operator] key at
+    /// ±span one at a time, plus a Latin hypercube of all of them), under both
+    /// familiarisation forms, and report in summary.md which claims hold under what
+    /// fraction of models (sensitivity.csv has every model).
+    #[arg(long)]
+    pub sensitivity: bool,
+    /// With --sensitivity: the Latin-hypercube models, in [2, 1000].
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub lhs_samples: usize,
+    /// With --sensitivity: the relative perturbation of every key, in (0, 0.9].
+    #[arg(long, default_value_t = 0.5, value_name = "SPAN")]
+    pub sensitivity_span: f64,
     #[command(flatten)]
     pub common: Common,
 }
@@ -151,9 +168,22 @@ fn command_line() -> String {
 /// Runs `vguide experiment`.
 pub fn run(args: &Args) -> Result<()> {
     let common = &args.common;
+    let mut table = common.table()?;
+    if let Some(form) = &args.familiarisation {
+        vguide_experiment::config::set_string(&mut table, "protocol", "familiarisation", form);
+    }
+    let sensitivity = args
+        .sensitivity
+        .then_some(vguide_experiment::sensitivity::Options {
+            span: args.sensitivity_span,
+            lhs_samples: args.lhs_samples,
+        });
+    if let Some(o) = &sensitivity {
+        o.validate()?;
+    }
     let mut spec = common.spec(
         ExperimentKind::parse(&args.name)?,
-        common.table()?,
+        table,
         args.conditions.as_deref(),
         args.force,
     )?;
@@ -165,11 +195,17 @@ pub fn run(args: &Args) -> Result<()> {
     let study = vguide_report::study::run_study(
         &spec,
         common.threads,
+        sensitivity.as_ref(),
         &|d, t| progress.update(d, t),
         &command_line(),
     )?;
     progress.finish();
     println!("{}", study.table_ii);
+    if let Some(table) = &study.robustness {
+        println!(
+            "Robustness to the operator model (summary.md says which claims are robust):\n\n{table}"
+        );
+    }
     if !common.quiet {
         let names: Vec<String> = study
             .written

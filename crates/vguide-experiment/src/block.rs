@@ -1,5 +1,5 @@
 //! One block of an experiment: a subject in a condition. Its operator is drawn from the
-//! block's seeds, familiarised on the condition's neutral form, trained over the trials
+//! block's seeds, familiarised on the condition's neutral form (or on the condition itself), trained over the trials
 //! (with the fading schedule where the condition has one), then tested freehand in the
 //! retention block.
 
@@ -9,6 +9,7 @@ use vguide_core::path::Curve;
 use vguide_sim::Scenario;
 use vguide_sim::operator::{Operator, PassLesson};
 
+use crate::config::Familiarisation;
 use crate::protocol::{self, Target};
 use crate::{
     Condition, ExperimentError, ExperimentKind, ExperimentSpec, FadingStep, Trace, TraceSample,
@@ -114,7 +115,11 @@ pub(crate) fn run_block(
     let condition = plan.conditions[block.condition_index];
     let templates = &plan.templates[block.condition_index];
     let mut operator = block_operator(spec, &templates[0].0, block)?;
-    familiarise(spec, &templates[0].1, &mut operator);
+    let familiar = match spec.config.protocol.familiarisation {
+        Familiarisation::Neutral => &templates[0].1,
+        Familiarisation::Condition => &templates[0].0,
+    };
+    familiarise(spec, familiar, &mut operator);
 
     let traced = block.subject < spec.traced_subjects;
     let mut out = BlockOutput::default();

@@ -36,12 +36,40 @@ pub struct SimTable {
     pub substeps: usize,
 }
 
+/// What a block's familiarisation passes run on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Familiarisation {
+    /// The condition's neutral form: its fixture with the speed information removed
+    /// (the operator learns the load, not the target speed). The default.
+    #[default]
+    Neutral,
+    /// The condition itself, speed guidance and all (the operator may already learn
+    /// the speed from it; only the load is learnt as such).
+    Condition,
+}
+
+impl Familiarisation {
+    /// Both forms, neutral first.
+    pub const ALL: [Familiarisation; 2] = [Familiarisation::Neutral, Familiarisation::Condition];
+
+    /// `neutral` or `condition`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Familiarisation::Neutral => "neutral",
+            Familiarisation::Condition => "condition",
+        }
+    }
+}
+
 /// `[protocol]`: how trials run.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ProtocolTable {
     /// Unrecorded familiarisation passes per condition, with speed guidance off. Default 1.
     pub familiarisation_passes: usize,
+    /// What familiarisation runs on: `"neutral"` (default) or `"condition"`.
+    pub familiarisation: Familiarisation,
     /// Arclength bin of the operator's believed profile, m. Default 0.005.
     pub bin_length: f64,
     /// A trial that takes longer than this multiple of the target's duration is stopped
@@ -65,6 +93,7 @@ impl Default for ProtocolTable {
     fn default() -> Self {
         Self {
             familiarisation_passes: 1,
+            familiarisation: Familiarisation::Neutral,
             bin_length: 0.005,
             timeout_factor: 3.0,
             circle_laps: 3,
@@ -303,6 +332,17 @@ pub fn set_key(table: &mut toml::Table, key: &str, value: f64) -> Result<String,
         },
     );
     Ok(format!("{section}.{name}"))
+}
+
+/// Sets `section.key` of `table` to the string `value` (a choice such as
+/// `protocol.familiarisation`), creating the section; checked when the table is parsed.
+pub fn set_string(table: &mut toml::Table, section: &str, key: &str, value: &str) {
+    let entry = table
+        .entry(section.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let Some(t) = entry.as_table_mut() {
+        t.insert(key.to_string(), toml::Value::String(value.to_string()));
+    }
 }
 
 /// Keys whose values are integers.

@@ -4,7 +4,8 @@
 //! [protocol] defines the tasks and conditions, [trial] runs one trial in closed loop
 //! (device + [`vguide_sim::operator`] + fixture) and measures it, [stats] gives bootstrap
 //! intervals and paired comparisons, [report] writes `results.csv` and `summary.md`, and
-//! [sweep] runs a grid of gains.
+//! [sweep] runs a grid of gains, and [sensitivity] re-runs a study over perturbed
+//! operator models ([robustness] says which claims survive).
 //!
 //! Subjects × conditions run in parallel (rayon); every random stream is seeded from the
 //! experiment seed, the subject and the condition, so results do not depend on the number
@@ -17,6 +18,8 @@ pub mod fade;
 pub mod protocol;
 pub mod report;
 pub mod retention;
+pub mod robustness;
+pub mod sensitivity;
 pub mod shard;
 pub mod stats;
 pub mod sweep;

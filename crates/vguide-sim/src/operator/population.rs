@@ -88,6 +88,14 @@ pub enum Spread {
 }
 
 impl Spread {
+    /// Both ends (or the value) multiplied by `factor`.
+    pub fn scaled(self, factor: f64) -> Spread {
+        match self {
+            Spread::Fixed(v) => Spread::Fixed(v * factor),
+            Spread::Uniform([lo, hi]) => Spread::Uniform([lo * factor, hi * factor]),
+        }
+    }
+
     fn draw(&self, key: &str, rng: &mut ChaCha8Rng) -> Result<f64, SimError> {
         match *self {
             Spread::Fixed(v) => Ok(v),
@@ -162,6 +170,53 @@ impl Default for Population {
 }
 
 impl Population {
+    /// The population's keys, in the order of [`Population::spread_mut`].
+    pub const KEYS: [&'static str; 12] = [
+        "hand_stiffness",
+        "hand_damping",
+        "hand_mass",
+        "reanchor_time",
+        "reaction_delay",
+        "cue_compliance",
+        "motor_noise",
+        "noise_bandwidth_hz",
+        "tremor_amplitude",
+        "tremor_frequency",
+        "learning_rate",
+        "initial_speed_offset",
+    ];
+
+    /// The spread of key `index` of [`Population::KEYS`] (`None` past the end).
+    pub fn spread_mut(&mut self, index: usize) -> Option<&mut Spread> {
+        Some(match index {
+            0 => &mut self.hand_stiffness,
+            1 => &mut self.hand_damping,
+            2 => &mut self.hand_mass,
+            3 => &mut self.reanchor_time,
+            4 => &mut self.reaction_delay,
+            5 => &mut self.cue_compliance,
+            6 => &mut self.motor_noise,
+            7 => &mut self.noise_bandwidth_hz,
+            8 => &mut self.tremor_amplitude,
+            9 => &mut self.tremor_frequency,
+            10 => &mut self.learning_rate,
+            11 => &mut self.initial_speed_offset,
+            _ => return None,
+        })
+    }
+
+    /// This population with key `i`'s spread multiplied by `factors[i]` (a perturbed
+    /// operator model, for sensitivity analysis).
+    pub fn scaled(&self, factors: &[f64; 12]) -> Population {
+        let mut p = *self;
+        for (i, f) in factors.iter().enumerate() {
+            if let Some(s) = p.spread_mut(i) {
+                *s = s.scaled(*f);
+            }
+        }
+        p
+    }
+
     /// Draws one subject for a profile whose mean speed is `mean_speed`, from `seed`.
     pub fn draw(&self, mean_speed: f64, seed: u64) -> Result<OperatorParams, SimError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
