@@ -109,3 +109,27 @@ def test_a_sweep_on_a_local_dask_cluster_equals_the_clis_bit_for_bit(cli, tmp_pa
         vguide.sweep("circle", GRID, out=tmp_path / "dask", subjects=2, trials=2,
                      shards=4, executor=client)
     assert (tmp_path / "dask" / "sweep.csv").read_bytes() == expected
+
+
+def test_a_sweep_on_a_local_ray_cluster_equals_the_clis_bit_for_bit(cli, tmp_path):
+    import ray  # installed by .ci/run with the package
+    from vguide.executors import RayExecutor
+    expected = whole_sweep(cli, tmp_path / "cli")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        df = vguide.sweep("circle", GRID, out=tmp_path / "ray", subjects=2, trials=2,
+                          shards=4, executor=RayExecutor())
+    finally:
+        ray.shutdown()
+    assert (tmp_path / "ray" / "sweep.csv").read_bytes() == expected
+    assert len(df) == 6
+    # Each shard ran as its own task: every shard folder holds its manifest.
+    assert sorted(p.name for p in (tmp_path / "ray").glob("shard-*/shard.toml")) == ["shard.toml"] * 4
+
+
+def test_the_ray_executor_says_when_ray_is_not_started():
+    import ray
+    from vguide.executors import RayExecutor
+    assert not ray.is_initialized()
+    with pytest.raises(RuntimeError, match="ray.init"):
+        RayExecutor()

@@ -167,7 +167,7 @@ def sweep(
 
     The grid is cut into ``shards`` slices (default: 1 without an executor, else 4), each
     run by ``executor.submit`` (any ``concurrent.futures``-style executor: a process pool,
-    ``ray.util``'s, Dask ``distributed``'s ``Client``), into ``out/shard-i``, then joined
+    Dask ``distributed``'s ``Client``, or Ray through :class:`vguide.executors.RayExecutor`), into ``out/shard-i``, then joined
     into ``out/sweep.csv``: byte-identical to the unsharded run's."""
     out = Path(out)
     n = shards if shards is not None else (4 if executor is not None else 1)
@@ -179,12 +179,18 @@ def sweep(
     ]
     if executor is None:
         for job in jobs:
-            _vguide.sweep_shard(*job)
+            _sweep_shard(*job)
     else:
-        for future in [executor.submit(_vguide.sweep_shard, *job) for job in jobs]:
+        for future in [executor.submit(_sweep_shard, *job) for job in jobs]:
             future.result()
     merged = _vguide.sweep_merge(dirs, str(out))
     return _read_csv(merged)
+
+
+def _sweep_shard(*job: Any) -> str:
+    """One shard (a plain Python function, so that every engine can ship it: Ray's
+    ``remote`` takes functions, not the compiled module's builtins)."""
+    return _vguide.sweep_shard(*job)
 
 
 def _read_csv(path: PathLike) -> pd.DataFrame:
