@@ -11,7 +11,7 @@ fn the_python_package_passes_its_pytest_suite() {
     assert!(
         python.is_file(),
         "{} is missing: run .ci/run once, or: python3 -m venv target/py-venv && \
-         target/py-venv/bin/pip install ./crates/vguide-py pytest 'dask[distributed]'",
+         target/py-venv/bin/pip install ./crates/vguide-py pytest 'dask[distributed]' ray",
         python.display()
     );
     let out = Command::new(&python)
