@@ -367,6 +367,34 @@ const FIXTURE_KEYS: [&str; 9] = [
 ];
 const COUPLING_KEYS: [&str; 4] = ["stiffness", "damping", "admittance", "coupling_damping"];
 
+/// The unit of a swept key (`fixture.k_sv` or `k_sv`), for axis labels; `None` for a
+/// dimensionless key or one whose unit is not listed.
+pub fn key_unit(key: &str) -> Option<&'static str> {
+    let name = key.rsplit('.').next().unwrap_or(key);
+    Some(match name {
+        "k_pf" | "damping" | "coupling_damping" | "hand_damping" => "N·s/m",
+        "f_push" => "N",
+        "k_sv" => "s/m",
+        "k_c" => "1/m",
+        "speed_filter_hz" | "noise_bandwidth_hz" | "tremor_frequency" => "Hz",
+        "stiffness" | "hand_stiffness" => "N/m",
+        "admittance" => "m/(N·s)",
+        "dt" | "reanchor_time" | "reaction_delay" => "s",
+        "mass" | "hand_mass" => "kg",
+        "cue_compliance" => "(m/s)/N",
+        "tremor_amplitude" | "bin_length" => "m",
+        _ => return None,
+    })
+}
+
+/// An axis label: the key with its unit, e.g. `fixture.k_sv (s/m)`.
+pub fn key_label(key: &str) -> String {
+    match key_unit(key) {
+        Some(u) => format!("{key} ({u})"),
+        None => key.to_string(),
+    }
+}
+
 fn resolve_bare_key(key: &str) -> Result<&'static str, ExperimentError> {
     if FIXTURE_KEYS.contains(&key) {
         Ok("fixture")

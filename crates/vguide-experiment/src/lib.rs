@@ -57,7 +57,8 @@ pub struct ExperimentSpec {
     pub guide: Option<PathBuf>,
     /// Where a synthesised demonstration is written and relative files resolve.
     pub work_dir: PathBuf,
-    /// Subjects whose every trial is traced for figures (from subject 1).
+    /// Subjects whose every trial is traced for figures (from subject 1; every subject by
+    /// default).
     pub traced_subjects: usize,
     /// The conditions run, freehand first (`None`: the test's own, as in the paper).
     pub conditions: Option<Vec<Condition>>,
@@ -166,7 +167,9 @@ impl ExperimentSpec {
             seed: options.seed,
             guide: options.guide.clone(),
             work_dir: options.out.clone(),
-            traced_subjects: 1,
+            // Every subject is traced (kept in memory) for the figures' bands across
+            // subjects; traces.csv is written only when asked (`trace_everyone`).
+            traced_subjects: options.subjects,
             conditions: options.conditions.clone(),
             all_traces: false,
         })

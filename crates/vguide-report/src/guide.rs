@@ -5,7 +5,10 @@ use std::path::Path;
 use vguide_demo::Guide;
 
 use crate::error::ReportError;
-use crate::plot::{self, Panel, Series};
+use crate::plot::{self, Aspect, Panel, Series};
+
+/// The least span of a view's axes, mm.
+const MIN_SPAN_MM: f64 = 10.0;
 
 /// Draws a guide: top, front and side views of its path in mm with its pauses, and its
 /// speed profile against arclength.
@@ -29,24 +32,31 @@ pub fn guide_figure(path: &Path, guide: &Guide) -> Result<(), ReportError> {
             })
             .collect()
     };
-    let view = |title: &str, a: usize, b: usize, xa: &str, ya: &str| Panel {
-        title: title.into(),
-        x_label: format!("{xa} (mm)"),
-        y_label: format!("{ya} (mm)"),
-        series: vec![
-            Series::solid("path", projection(a, b), plot::BLUE),
-            Series::markers("pauses", pause_points(a, b), plot::RED),
-        ],
-        legend_lower_right: false,
+    // Equal-aspect views, none spanning less than MIN_SPAN_MM, so that a flat axis shows
+    // the path as flat and not its noise blown up to the panel's height.
+    let view = |title: &str, a: usize, b: usize, xa: &str, ya: &str| {
+        let mut panel = Panel::new(
+            title,
+            format!("{xa} (mm)"),
+            format!("{ya} (mm)"),
+            vec![
+                Series::solid("path", projection(a, b), plot::BLUE),
+                Series::markers("pauses", pause_points(a, b), plot::RED),
+            ],
+        );
+        panel.aspect = Aspect::Equal {
+            min_span: MIN_SPAN_MM,
+        };
+        panel
     };
     let speed: Vec<(f64, f64)> = guide
         .s
         .iter()
         .zip(&guide.speed)
         .step_by(step)
-        .map(|(&s, &v)| (s, v))
+        .map(|(&s, &v)| (s * 1e3, v * 1e3))
         .collect();
-    let pauses: Vec<(f64, f64)> = guide.pauses.iter().map(|p| (p.s, 0.0)).collect();
+    let pauses: Vec<(f64, f64)> = guide.pauses.iter().map(|p| (p.s * 1e3, 0.0)).collect();
     plot::draw_grid(
         path,
         &[
@@ -55,13 +65,13 @@ pub fn guide_figure(path: &Path, guide: &Guide) -> Result<(), ReportError> {
             view("side (y-z)", 1, 2, "y", "z"),
             Panel {
                 title: "speed profile".into(),
-                x_label: "arclength s (m)".into(),
-                y_label: "speed (m/s)".into(),
+                x_label: "arclength s (mm)".into(),
+                y_label: "speed (mm/s)".into(),
                 series: vec![
                     Series::solid("demonstrated v(s)", speed, plot::BLUE),
                     Series::markers("pauses", pauses, plot::RED),
                 ],
-                legend_lower_right: true,
+                ..Panel::default()
             },
         ],
         2,

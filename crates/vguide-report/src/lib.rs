@@ -1,13 +1,15 @@
 //! # vguide-report
 //!
 //! What a person reads from vguide, written by library functions that every front end
-//! calls: figures ([`plot`], PNG or SVG with DejaVu Sans embedded), the paper's section V
+//! calls: figures ([`plot`], PNG or SVG with DejaVu Sans embedded; [`heat_map`] with its colour bar), the paper's section V
 //! reproduced from Table I ([`reproduce`]), an experiment's `results.csv`, `summary.md`
 //! and figures ([`study`]), a sweep's CSV, ranking and heat map ([`sweep`]), and the
 //! plots of a guide ([`guide`]) and of a simulated run ([`run`]).
 
+pub mod bands;
 pub mod error;
 pub mod guide;
+pub mod heat_map;
 pub mod plot;
 pub mod reproduce;
 pub mod run;

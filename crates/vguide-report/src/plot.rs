@@ -13,14 +13,14 @@ use plotters::prelude::*;
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn plot_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
+pub(crate) fn plot_error(path: &Path, e: impl std::fmt::Display) -> ReportError {
     ReportError::Plot {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     REGISTER.call_once(|| {
         // The font is compiled in and known to be valid; a failure would only lose labels.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -37,50 +37,108 @@ pub struct Series {
     pub color: RGBColor,
     /// How to draw it.
     pub style: Style,
+    /// A marker at every point, besides the line.
+    pub marker: Option<Marker>,
+    /// Vertical error bars, `(lo, hi)` per point (empty: none).
+    pub errors: Vec<(f64, f64)>,
 }
 
 /// Line or marker style of a series.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Style {
     /// A solid line.
     Solid,
     /// A dashed line (references and analytic overlays).
     Dashed,
-    /// Filled circles at the points, no line (events such as pauses).
+    /// A dotted line.
+    Dotted,
+    /// Markers at the points, no line (events such as pauses).
     Markers,
 }
 
+/// A marker shape, so that curves stay apart in grey print.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Marker {
+    /// A filled circle.
+    Circle,
+    /// A filled square.
+    Square,
+    /// A filled triangle.
+    Triangle,
+    /// A cross.
+    Cross,
+    /// An open circle.
+    Ring,
+}
+
 impl Series {
-    /// A solid curve.
-    pub fn solid(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+    fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        color: RGBColor,
+        style: Style,
+    ) -> Self {
         Self {
             label: label.into(),
             points,
             color,
-            style: Style::Solid,
+            style,
+            marker: (style == Style::Markers).then_some(Marker::Circle),
+            errors: Vec::new(),
         }
+    }
+    /// A solid curve.
+    pub fn solid(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Self::new(label, points, color, Style::Solid)
     }
     /// A dashed curve.
     pub fn dashed(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
-        Self {
-            label: label.into(),
-            points,
-            color,
-            style: Style::Dashed,
-        }
+        Self::new(label, points, color, Style::Dashed)
     }
     /// Markers only.
     pub fn markers(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
-        Self {
-            label: label.into(),
-            points,
-            color,
-            style: Style::Markers,
-        }
+        Self::new(label, points, color, Style::Markers)
+    }
+    /// This series drawn as `style` with `marker` at its points.
+    pub fn styled(mut self, style: Style, marker: Option<Marker>) -> Self {
+        self.style = style;
+        self.marker = marker;
+        self
+    }
+    /// This series with vertical error bars `(lo, hi)`, one per point.
+    pub fn with_errors(mut self, errors: Vec<(f64, f64)>) -> Self {
+        self.errors = errors;
+        self
     }
 }
 
+/// A shaded band between two curves (an interquartile range, say), with its own legend
+/// entry.
+pub struct Band {
+    /// Legend text.
+    pub label: String,
+    /// `(x, lo, hi)`, in x order.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Fill colour (drawn translucent).
+    pub color: RGBColor,
+}
+
+/// How a panel's axes are scaled.
+#[derive(Clone, Copy, PartialEq, Debug, Default)]
+pub enum Aspect {
+    /// Each axis fits its data.
+    #[default]
+    Free,
+    /// One data unit is as long on both axes, and neither spans less than `min_span` (so
+    /// that noise on a flat axis is not blown up to the panel's height).
+    Equal {
+        /// The least span of either axis, in data units.
+        min_span: f64,
+    },
+}
+
 /// One chart in a figure.
+#[derive(Default)]
 pub struct Panel {
     /// Caption above the chart.
     pub title: String,
@@ -90,8 +148,30 @@ pub struct Panel {
     pub y_label: String,
     /// The curves.
     pub series: Vec<Series>,
-    /// Put the legend at the lower right instead of the upper right.
-    pub legend_lower_right: bool,
+    /// Shaded bands, drawn under the curves.
+    pub bands: Vec<Band>,
+    /// Axis scaling.
+    pub aspect: Aspect,
+    /// Label the x axis at whole numbers only (trial numbers).
+    pub integer_x: bool,
+}
+
+impl Panel {
+    /// A panel with free axes and no bands.
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+        series: Vec<Series>,
+    ) -> Self {
+        Panel {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series,
+            ..Panel::default()
+        }
+    }
 }
 
 /// Colours used across figures.
@@ -104,6 +184,24 @@ pub const GREEN: RGBColor = RGBColor(44, 160, 44);
 pub const GREY: RGBColor = RGBColor(90, 90, 90);
 /// Fourth curve.
 pub const RED: RGBColor = RGBColor(214, 39, 40);
+/// Fifth curve.
+pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
+
+/// Width of the legend column beside each chart, px: room for the longest label (about
+/// 8 px a character at the legend's font), within [150, 420].
+fn legend_width(panels: &[Panel]) -> u32 {
+    let longest = panels
+        .iter()
+        .flat_map(|p| {
+            p.series
+                .iter()
+                .map(|s| s.label.chars().count())
+                .chain(p.bands.iter().map(|b| b.label.chars().count()))
+        })
+        .max()
+        .unwrap_or(0);
+    (longest as u32 * 8 + 56).clamp(150, 420)
+}
 
 /// Draws `panels` stacked vertically into `path` (`.svg` gives SVG, anything else PNG).
 pub fn draw(path: &Path, panels: &[Panel]) -> Result<()> {
@@ -115,44 +213,103 @@ pub fn draw_grid(path: &Path, panels: &[Panel], columns: usize) -> Result<()> {
     register_font();
     let columns = columns.max(1);
     let rows = panels.len().div_ceil(columns).max(1);
+    let legend = legend_width(panels);
     let size = if columns == 1 {
-        (1000, 360 * rows as u32)
+        (1000 + legend, 420 * rows as u32)
     } else {
-        (620 * columns as u32, 460 * rows as u32)
+        ((560 + legend) * columns as u32, 460 * rows as u32)
     };
     let is_svg = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if is_svg {
         let root = SVGBackend::new(path, size).into_drawing_area();
-        draw_on(path, &root, panels, (rows, columns))?;
+        draw_on(path, &root, panels, (rows, columns), legend)?;
         root.present().map_err(|e| plot_error(path, e))?;
     } else {
         let root = BitMapBackend::new(path, size).into_drawing_area();
-        draw_on(path, &root, panels, (rows, columns))?;
+        draw_on(path, &root, panels, (rows, columns), legend)?;
         root.present().map_err(|e| plot_error(path, e))?;
     }
     Ok(())
 }
 
-fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+/// The data range of a panel's curves, error bars and bands: `((x0, x1), (y0, y1))`.
+pub fn data_range(panel: &Panel) -> ((f64, f64), (f64, f64)) {
     let mut x = (f64::INFINITY, f64::NEG_INFINITY);
     let mut y = (f64::INFINITY, f64::NEG_INFINITY);
-    for p in panel.series.iter().flat_map(|s| s.points.iter()) {
-        if p.0.is_finite() && p.1.is_finite() {
-            x = (x.0.min(p.0), x.1.max(p.0));
-            y = (y.0.min(p.1), y.1.max(p.1));
+    let mut take = |px: f64, py: f64| {
+        if px.is_finite() && py.is_finite() {
+            x = (x.0.min(px), x.1.max(px));
+            y = (y.0.min(py), y.1.max(py));
+        }
+    };
+    for s in &panel.series {
+        for (i, p) in s.points.iter().enumerate() {
+            take(p.0, p.1);
+            if let Some(&(lo, hi)) = s.errors.get(i) {
+                take(p.0, lo);
+                take(p.0, hi);
+            }
         }
     }
+    for b in &panel.bands {
+        for &(px, lo, hi) in &b.points {
+            take(px, lo);
+            take(px, hi);
+        }
+    }
+    (x, y)
+}
+
+/// The axes' ranges for a plotting area of `pixels` (w, h): the data range, padded, with
+/// the panel's aspect applied.
+pub fn axis_ranges(panel: &Panel, pixels: (f64, f64)) -> ((f64, f64), (f64, f64)) {
+    let (mut x, mut y) = data_range(panel);
     if !x.0.is_finite() {
         x = (0.0, 1.0);
         y = (0.0, 1.0);
     }
-    if x.1 - x.0 < 1e-12 {
-        x.1 = x.0 + 1.0;
+    let widen = |r: (f64, f64), span: f64| {
+        let c = 0.5 * (r.0 + r.1);
+        (c - 0.5 * span, c + 0.5 * span)
+    };
+    match panel.aspect {
+        Aspect::Free => {
+            if x.1 - x.0 < 1e-12 {
+                x.1 = x.0 + 1.0;
+            }
+            if panel.integer_x {
+                x = (x.0 - 0.5, x.1 + 0.5);
+            }
+            let pad = ((y.1 - y.0) * 0.06).max(1e-9);
+            (x, (y.0 - pad, y.1 + pad))
+        }
+        Aspect::Equal { min_span } => {
+            let (w, h) = (pixels.0.max(1.0), pixels.1.max(1.0));
+            let per_px = ((x.1 - x.0) / w)
+                .max((y.1 - y.0) / h)
+                .max(min_span / w.min(h))
+                * 1.08;
+            (widen(x, per_px * w), widen(y, per_px * h))
+        }
     }
-    let pad = ((y.1 - y.0) * 0.06).max(1e-9);
-    ((x.0, x.1), (y.0 - pad, y.1 + pad))
+}
+
+/// A tick label: at most four significant digits, no trailing zeros, a true minus.
+pub fn tidy(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return "0".into();
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
+    let mut s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    }
+    if s == "-0" {
+        s = "0".into();
+    }
+    s.replace('-', "−")
 }
 
 fn draw_on<DB: DrawingBackend>(
@@ -160,6 +317,7 @@ fn draw_on<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     panels: &[Panel],
     grid: (usize, usize),
+    legend: u32,
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -168,165 +326,223 @@ where
     root.fill(&WHITE).map_err(err)?;
     let areas = root.split_evenly(grid);
     for (panel, area) in panels.iter().zip(areas.iter()) {
-        let ((x0, x1), (y0, y1)) = bounds(panel);
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(72)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc(panel.x_label.as_str())
-            .y_desc(panel.y_label.as_str())
-            .label_style(("sans-serif", 15))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(err)?;
-        for s in &panel.series {
-            let color = s.color;
-            let pts = s
-                .points
-                .iter()
-                .copied()
-                .filter(|p| p.0.is_finite() && p.1.is_finite());
-            let anno = match s.style {
-                Style::Dashed => chart
-                    .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
-                    .map_err(err)?,
-                Style::Solid => chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(err)?,
-                Style::Markers => chart
-                    .draw_series(pts.map(|p| Circle::new(p, 6, color.filled())))
-                    .map_err(err)?,
-            };
-            anno.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
-            });
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .position(if panel.legend_lower_right {
-                SeriesLabelPosition::LowerRight
-            } else {
-                SeriesLabelPosition::UpperRight
-            })
-            .draw()
-            .map_err(err)?;
+        let (w, _) = area.dim_in_pixel();
+        let (chart_area, legend_area) = area.split_horizontally(w.saturating_sub(legend));
+        draw_panel(path, panel, &chart_area)?;
+        draw_legend(path, panel, &legend_area)?;
     }
     Ok(())
 }
 
-/// A colour on a dark-blue → teal → yellow ramp for `u` in [0, 1].
-fn ramp(u: f64) -> RGBColor {
-    let stops = [
-        (0.0, (48.0, 18.0, 59.0)),
-        (0.5, (33.0, 145.0, 140.0)),
-        (1.0, (253.0, 231.0, 37.0)),
-    ];
-    let u = u.clamp(0.0, 1.0);
-    let (a, b) = if u <= 0.5 {
-        (stops[0], stops[1])
-    } else {
-        (stops[1], stops[2])
-    };
-    let t = (u - a.0) / (b.0 - a.0);
-    let mix = |x: f64, y: f64| (x + (y - x) * t).round() as u8;
-    RGBColor(mix(a.1.0, b.1.0), mix(a.1.1, b.1.1), mix(a.1.2, b.1.2))
-}
+const X_LABEL_AREA: u32 = 48;
+const Y_LABEL_AREA: u32 = 86;
+const MARGIN: u32 = 14;
+const CAPTION: u32 = 34;
 
-/// Draws a heat map of `value(i, j)` over the grid `x.1[i]` × `y.1[j]` into a PNG, each
-/// cell labelled with its value; cells without a value are grey and marked "n/a".
-pub fn heat_map(
+fn draw_panel<DB: DrawingBackend>(
     path: &Path,
-    title: &str,
-    x: (&str, &[f64]),
-    y: (&str, &[f64]),
-    value: &dyn Fn(usize, usize) -> Option<f64>,
-) -> Result<()> {
-    register_font();
-    let (nx, ny) = (x.1.len(), y.1.len());
-    let cells: Vec<Option<f64>> = (0..nx)
-        .flat_map(|i| (0..ny).map(move |j| (i, j)))
-        .map(|(i, j)| value(i, j).filter(|v| v.is_finite()))
-        .collect();
-    let (lo, hi) = cells
-        .iter()
-        .flatten()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    let size = (
-        (90 * nx as u32 + 200).max(640),
-        (60 * ny as u32 + 160).max(420),
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| plot_error(path, e);
+    let (w, h) = area.dim_in_pixel();
+    let plot_px = (
+        w.saturating_sub(Y_LABEL_AREA + 2 * MARGIN) as f64,
+        h.saturating_sub(X_LABEL_AREA + 2 * MARGIN + CAPTION) as f64,
     );
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    let err = |e: DrawingAreaErrorKind<_>| plot_error(path, e);
-    root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+    let ((x0, x1), (y0, y1)) = axis_ranges(panel, plot_px);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 21))
+        .margin(MARGIN)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    let fmt_tick = |axis: &[f64], v: f64| {
-        let i = v.floor() as usize;
-        if (v - v.floor() - 0.5).abs() < 1e-6 && i < axis.len() {
-            format!("{:.3}", axis[i])
+    let integer = |v: &f64| {
+        if (v - v.round()).abs() < 1e-9 {
+            format!("{}", v.round() as i64)
         } else {
             String::new()
         }
     };
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(x.0)
-        .y_desc(y.0)
-        .x_labels(2 * nx + 1)
-        .y_labels(2 * ny + 1)
-        .x_label_formatter(&|v| fmt_tick(x.1, *v))
-        .y_label_formatter(&|v| fmt_tick(y.1, *v))
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(err)?;
-    for i in 0..nx {
-        for j in 0..ny {
-            let cell = cells[i * ny + j];
-            let color = match cell {
-                Some(v) if hi > lo => ramp((v - lo) / (hi - lo)),
-                Some(_) => ramp(0.5),
-                None => RGBColor(200, 200, 200),
-            };
-            let (x0, y0) = (i as f64, j as f64);
+    let ticks_x = if panel.integer_x {
+        ((x1 - x0).round() as usize + 1).min(30)
+    } else {
+        8
+    };
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .x_labels(ticks_x)
+        .y_labels(7)
+        .y_label_formatter(&|v| tidy(*v))
+        .label_style(("sans-serif", 15))
+        .light_line_style(RGBColor(235, 235, 235));
+    if panel.integer_x {
+        mesh.x_label_formatter(&integer);
+    } else {
+        mesh.x_label_formatter(&|v| tidy(*v));
+    }
+    mesh.draw().map_err(err)?;
+    for b in &panel.bands {
+        let mut outline: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.1)).collect();
+        outline.extend(b.points.iter().rev().map(|p| (p.0, p.2)));
+        outline.retain(|p| p.0.is_finite() && p.1.is_finite());
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline,
+                b.color.mix(0.22).filled(),
+            )))
+            .map_err(err)?;
+    }
+    for s in &panel.series {
+        draw_series(path, &mut chart, s)?;
+    }
+    Ok(())
+}
+
+/// Runs `$body` with `$e` bound to a marker element of shape `$m` at `$p` (each shape is
+/// its own element type, so each arm is checked on its own).
+macro_rules! with_marker {
+    ($m:expr, $p:expr, $c:expr, |$e:ident| $body:expr) => {
+        match $m {
+            Marker::Circle => {
+                let $e = Circle::new($p, 5, $c.filled());
+                $body
+            }
+            Marker::Ring => {
+                let $e = Circle::new($p, 5, $c.stroke_width(2));
+                $body
+            }
+            Marker::Square => {
+                let $e = EmptyElement::at($p) + Rectangle::new([(-4, -4), (4, 4)], $c.filled());
+                $body
+            }
+            Marker::Triangle => {
+                let $e = TriangleMarker::new($p, 6, $c.filled());
+                $body
+            }
+            Marker::Cross => {
+                let $e = Cross::new($p, 5, $c.stroke_width(2));
+                $body
+            }
+        }
+    };
+}
+
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn draw_series<DB: DrawingBackend>(path: &Path, chart: &mut Chart<'_, DB>, s: &Series) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| plot_error(path, e);
+    let color = s.color;
+    let pts: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .copied()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    match s.style {
+        Style::Dashed => {
             chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x0, y0), (x0 + 1.0, y0 + 1.0)],
-                    color.filled(),
-                )))
-                .map_err(err)?;
-            let text = cell
-                .map(|v| format!("{v:.2}"))
-                .unwrap_or_else(|| "n/a".into());
-            let ink = match cell {
-                Some(v) if hi > lo && (v - lo) / (hi - lo) > 0.6 => BLACK,
-                Some(_) => WHITE,
-                None => BLACK,
-            };
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    text,
-                    (x0 + 0.22, y0 + 0.6),
-                    ("sans-serif", 14).into_font().color(&ink),
-                )))
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    9,
+                    5,
+                    color.stroke_width(2),
+                ))
                 .map_err(err)?;
         }
+        Style::Dotted => {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    2,
+                    5,
+                    color.stroke_width(2),
+                ))
+                .map_err(err)?;
+        }
+        Style::Solid => {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(err)?;
+        }
+        Style::Markers => {}
     }
-    root.present().map_err(|e| plot_error(path, e))?;
+    for (p, &(lo, hi)) in s.points.iter().zip(&s.errors) {
+        if !(p.0.is_finite() && lo.is_finite() && hi.is_finite()) {
+            continue;
+        }
+        let bar = PathElement::new(vec![(p.0, lo), (p.0, hi)], color.stroke_width(2));
+        chart.draw_series(std::iter::once(bar)).map_err(err)?;
+        for end in [lo, hi] {
+            let cap = EmptyElement::at((p.0, end))
+                + PathElement::new(vec![(-5, 0), (5, 0)], color.stroke_width(2));
+            chart.draw_series(std::iter::once(cap)).map_err(err)?;
+        }
+    }
+    if let Some(m) = s.marker {
+        for p in pts {
+            with_marker!(m, p, color, |e| chart
+                .draw_series(std::iter::once(e))
+                .map(|_| ())
+                .map_err(err))?;
+        }
+    }
+    Ok(())
+}
+
+/// The legend, in its own column beside the chart so that it never covers data.
+fn draw_legend<DB: DrawingBackend>(
+    path: &Path,
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| plot_error(path, e);
+    let font = ("sans-serif", 15).into_font();
+    let mut y = (CAPTION + MARGIN + 6) as i32;
+    let line = |y: i32, style: Style, color: RGBColor| -> Vec<PathElement<(i32, i32)>> {
+        let seg = |a: i32, b: i32| PathElement::new(vec![(a, y), (b, y)], color.stroke_width(3));
+        match style {
+            Style::Solid => vec![seg(4, 30)],
+            Style::Dashed => vec![seg(4, 13), seg(18, 30)],
+            Style::Dotted => vec![seg(4, 7), seg(12, 15), seg(20, 23), seg(28, 30)],
+            Style::Markers => vec![],
+        }
+    };
+    for b in panel.bands.iter().filter(|b| !b.points.is_empty()) {
+        area.draw(&Rectangle::new(
+            [(4, y - 7), (30, y + 7)],
+            b.color.mix(0.3).filled(),
+        ))
+        .map_err(err)?;
+        area.draw(&Text::new(b.label.as_str(), (38, y - 8), font.clone()))
+            .map_err(err)?;
+        y += 24;
+    }
+    for s in panel.series.iter().filter(|s| !s.points.is_empty()) {
+        for e in line(y, s.style, s.color) {
+            area.draw(&e).map_err(err)?;
+        }
+        if let Some(m) = s.marker {
+            with_marker!(m, (17, y), s.color, |e| area.draw(&e).map_err(err))?;
+        }
+        area.draw(&Text::new(s.label.as_str(), (38, y - 8), font.clone()))
+            .map_err(err)?;
+        y += 24;
+    }
     Ok(())
 }

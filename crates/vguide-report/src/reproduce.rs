@@ -172,7 +172,7 @@ fn at_both_rates<'a>(spec: impl Fn(f64) -> StepSpec<'a>) -> (Vec<StepCase>, Vec<
 }
 
 /// One panel of master speed for the 0.4 N step (Table I).
-fn step_panel(path: &Path, figure: &str, series: Vec<Series>, lower_right: bool) -> Result<()> {
+fn step_panel(path: &Path, figure: &str, series: Vec<Series>) -> Result<()> {
     plot::draw(
         path,
         &[Panel {
@@ -180,7 +180,7 @@ fn step_panel(path: &Path, figure: &str, series: Vec<Series>, lower_right: bool)
             x_label: "time (ms)".into(),
             y_label: "speed (m/s)".into(),
             series,
-            legend_lower_right: lower_right,
+            ..Panel::default()
         }],
     )
 }
@@ -204,7 +204,7 @@ fn fig2(dir: &Path, active_sys: &LinearProxySystem) -> Result<(Vec<StepCase>, Pa
         plot::GREY,
     ));
     let path = dir.join("fig2_active_step.png");
-    step_panel(&path, "Fig. 2: active fixture", series, false)?;
+    step_panel(&path, "Fig. 2: active fixture", series)?;
     Ok((cases, path))
 }
 
@@ -241,7 +241,7 @@ fn fig3(dir: &Path, coupling: &Coupling) -> Result<(Vec<StepCase>, PathBuf)> {
         plot::RED,
     ));
     let path = dir.join("fig3_passive_step.png");
-    step_panel(&path, "Fig. 3: passive fixture", series, true)?;
+    step_panel(&path, "Fig. 3: passive fixture", series)?;
     Ok((cases, path))
 }
 
@@ -302,7 +302,7 @@ fn zero_input(dir: &Path, active_sys: &LinearProxySystem) -> Result<(Vec<ZeroInp
             x_label: "time (ms)".into(),
             y_label: "master speed (m/s)".into(),
             series: curves,
-            legend_lower_right: false,
+            ..Panel::default()
         }],
     )?;
     Ok((cases, path))

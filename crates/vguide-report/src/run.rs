@@ -126,7 +126,7 @@ pub fn run_figure(path: &Path, records: &[Record]) -> Result<(), ReportError> {
                     Series::solid("master |v_m|", pick(&|r| r.vm.norm()), plot::BLUE),
                     Series::dashed("desired v_d", pick(&|r| r.v_d), plot::GREY),
                 ],
-                legend_lower_right: false,
+                ..Panel::default()
             },
             Panel {
                 title: "Force".into(),
@@ -136,7 +136,7 @@ pub fn run_figure(path: &Path, records: &[Record]) -> Result<(), ReportError> {
                     Series::solid("commanded |f_cm|", pick(&|r| r.fcm.norm()), plot::ORANGE),
                     Series::dashed("hand |f_h|", pick(&|r| r.fh.norm()), plot::GREEN),
                 ],
-                legend_lower_right: false,
+                ..Panel::default()
             },
         ],
     )
