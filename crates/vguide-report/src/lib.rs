@@ -6,6 +6,7 @@
 //! and figures ([`study`]), a sweep's CSV, ranking and heat map ([`sweep`]), and the
 //! plots of a guide ([`guide`]) and of a simulated run ([`run`]).
 
+pub mod axes;
 pub mod bands;
 pub mod error;
 pub mod guide;
