@@ -114,6 +114,59 @@ fn load_guide(
     Ok((g.length_m, g.duration_s, g.s, g.points, g.speed, pauses))
 }
 
+/// Imports a demonstration CSV (t, x, y, z) into a guide file at `out`, as `vguide demo
+/// import` does: `units` is "m" or "mm", `options` maps the import options (seconds,
+/// metres, m/s) by name. Returns the guide's path.
+#[pyfunction]
+#[pyo3(signature = (path, out, units="m", options=Vec::new()))]
+fn import_demo(
+    path: PathBuf,
+    out: PathBuf,
+    units: &str,
+    options: Vec<(String, f64)>,
+) -> PyResult<PathBuf> {
+    use vguide_demo::import::{ImportOptions, Units};
+    let mut o = ImportOptions {
+        units: match units {
+            "m" => Units::Metres,
+            "mm" => Units::Millimetres,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "units = {other:?}: must be \"m\" or \"mm\""
+                )));
+            }
+        },
+        ..ImportOptions::default()
+    };
+    for (key, value) in options {
+        let slot = match key.as_str() {
+            "position_window" => &mut o.position_window_s,
+            "speed_window" => &mut o.speed_window_s,
+            "pause_speed" => &mut o.pause_speed,
+            "pause_min" => &mut o.pause_min_s,
+            "resample_step" => &mut o.resample_step_m,
+            "filter_order" => {
+                if !(value.fract() == 0.0 && (1.0..=3.0).contains(&value)) {
+                    return Err(PyValueError::new_err(format!(
+                        "filter_order = {value}: must be 1, 2 or 3"
+                    )));
+                }
+                o.filter_order = value as usize;
+                continue;
+            }
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown import option {other:?}: position_window, speed_window, filter_order, pause_speed, pause_min, resample_step"
+                )));
+            }
+        };
+        *slot = value;
+    }
+    let guide = vguide_demo::import(&path, &o).map_err(value_error)?;
+    guide.save(&out).map_err(value_error)?;
+    Ok(out)
+}
+
 fn spec(
     name: &str,
     (subjects, trials, seed): (usize, usize, u64),
@@ -276,6 +329,7 @@ fn _vguide(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(read_log, m)?,
         wrap_pyfunction!(log_trials, m)?,
         wrap_pyfunction!(load_guide, m)?,
+        wrap_pyfunction!(import_demo, m)?,
         wrap_pyfunction!(experiment, m)?,
         wrap_pyfunction!(sweep_shard, m)?,
         wrap_pyfunction!(sweep_merge, m)?,

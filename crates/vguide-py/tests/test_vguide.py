@@ -83,6 +83,21 @@ def test_a_guide_loads_with_its_arrays(cli, tmp_path):
     assert abs(g["s"][-1] - g["length_m"]) < 1e-9
 
 
+def test_a_demonstration_imported_from_python_is_the_clis_guide(cli, tmp_path):
+    demo = tmp_path / "demo.csv"
+    run(cli, "demo", "synth", "--shape", "circle", "--out", str(demo))
+    run(cli, "demo", "import", str(demo), "--out", str(tmp_path / "cli.json"),
+        "--resample-step", "0.002", "--pause-min", "0.5")
+    g = vguide.import_demo(demo, tmp_path / "py.json", resample_step=0.002, pause_min=0.5)
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "cli.json").read_bytes()
+    assert len(g["s"]) > 10 and abs(np.median(np.diff(g["s"])) - 0.002) < 1e-4
+    with pytest.raises(ValueError, match="resample"):
+        vguide.import_demo(demo, tmp_path / "bad.json", resample_step=-1.0)
+    with pytest.raises(ValueError, match="unknown import option|units"):
+        vguide.import_demo(demo, tmp_path / "bad.json", units="inch")
+    assert not (tmp_path / "bad.json").exists()
+
+
 GRID = ["k_tau=0.25:1:3", "k_sv=0:20:2"]
 
 

@@ -31,6 +31,7 @@ __all__ = [
     "read_log",
     "log_trials",
     "load_guide",
+    "import_demo",
     "experiment",
     "sweep",
     "__version__",
@@ -114,6 +115,35 @@ def load_guide(path: PathLike) -> dict[str, Any]:
         "speed": np.asarray(speed),
         "pauses": np.asarray(pauses).reshape(-1, 2),
     }
+
+
+def import_demo(
+    path: PathLike,
+    out: PathLike,
+    *,
+    units: str = "m",
+    position_window: Optional[float] = None,
+    speed_window: Optional[float] = None,
+    filter_order: Optional[int] = None,
+    pause_speed: Optional[float] = None,
+    pause_min: Optional[float] = None,
+    resample_step: Optional[float] = None,
+) -> dict[str, Any]:
+    """Import a demonstration CSV (a header naming t, x, y, z; metres, or ``units="mm"``)
+    into a guide file at ``out``, as ``vguide demo import`` does (smoothing windows in s,
+    pause threshold in m/s, resampling step in m; None keeps the default), and return it as
+    :func:`load_guide` does."""
+    given = {
+        "position_window": position_window,
+        "speed_window": speed_window,
+        "filter_order": filter_order,
+        "pause_speed": pause_speed,
+        "pause_min": pause_min,
+        "resample_step": resample_step,
+    }
+    options = [(k, float(v)) for k, v in given.items() if v is not None]
+    written = _vguide.import_demo(os.fspath(path), os.fspath(out), units, options)
+    return load_guide(written)
 
 
 def _results_frame(header: Sequence[str], rows: Iterable[tuple]) -> pd.DataFrame:

@@ -16,6 +16,9 @@ def log_trials(path: _Path) -> list[tuple[int, float, float, float, float, float
 def load_guide(
     path: _Path,
 ) -> tuple[float, float, list[float], list[list[float]], list[float], list[tuple[float, float]]]: ...
+def import_demo(
+    path: _Path, out: _Path, units: str = "m", options: list[tuple[str, float]] = ...
+) -> str: ...
 def experiment(
     name: str,
     out: _Path,
