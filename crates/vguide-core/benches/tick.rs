@@ -1,9 +1,10 @@
 //! One full servo tick: tracked projection + field + passive fixture + proxy update, on a
-//! circle and on a 1e5-vertex polyline.
+//! circle and on a 1e5-vertex polyline (by blocks, and by the window scan as the baseline).
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use vguide_core::path::WindowSearch;
 use vguide_core::prelude::*;
 
 fn wavy_loop(n: usize) -> Polyline {
@@ -25,7 +26,7 @@ fn controller(path: Path) -> Controller {
 
 fn bench_tick(c: &mut Criterion) {
     let mut group = c.benchmark_group("tick_passive");
-    let cases: [(&str, Path); 2] = [
+    let cases: [(&str, Path); 3] = [
         (
             "circle",
             Circle::new(Point::origin(), 0.05, Vector::z())
@@ -33,6 +34,14 @@ fn bench_tick(c: &mut Criterion) {
                 .into(),
         ),
         ("polyline_1e5", wavy_loop(100_000).into()),
+        // The baseline, measured in the same run: the same guide searched by scanning
+        // every segment of the ±32-segment window.
+        (
+            "polyline_1e5_scan_baseline",
+            wavy_loop(100_000)
+                .with_window_search(WindowSearch::Scan)
+                .into(),
+        ),
     ];
     for (name, path) in cases {
         let mut ctl = controller(path.clone());

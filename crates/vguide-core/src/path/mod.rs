@@ -4,6 +4,7 @@
 //! the crate works with (an enum, so that the per-tick path has static dispatch and no
 //! boxing).
 
+mod blocks;
 mod circle;
 mod helix;
 mod line;
@@ -12,7 +13,7 @@ mod polyline;
 pub use circle::Circle;
 pub use helix::Helix;
 pub use line::LineSegment;
-pub use polyline::{MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline};
+pub use polyline::{MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline, WindowSearch};
 
 use nalgebra::{Point3, Unit, Vector3};
 

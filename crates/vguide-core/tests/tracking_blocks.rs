@@ -1,0 +1,117 @@
+//! The windowed nearest point by blocks against the scan of every segment it replaces, on a
+//! 1e5-vertex closed guide and a tight open zigzag, along random trajectories that the
+//! tracker follows: the same point to 1e-12 m, and the brute-force nearest point of the
+//! window wherever that is unique.
+
+use std::sync::LazyLock;
+
+use proptest::prelude::*;
+use vguide_core::prelude::*;
+
+/// The bench's guide: a wavy closed loop of 1e5 vertices (3.3 µm segments).
+static WAVY: LazyLock<Polyline> = LazyLock::new(|| {
+    let n = 100_000;
+    let vertices = (0..n)
+        .map(|i| {
+            let th = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 0.05 + 0.005 * (7.0 * th).sin();
+            Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
+        })
+        .collect();
+    Polyline::new(vertices, true).unwrap()
+});
+
+/// An open zigzag: 2 mm amplitude at a 5 mm wavelength over 0.1 m, 2e4 vertices, with
+/// many nearly equidistant stretches for a point a few mm off.
+static ZIGZAG: LazyLock<Polyline> = LazyLock::new(|| {
+    let n = 20_000;
+    let vertices = (0..n)
+        .map(|i| {
+            let x = 0.1 * i as f64 / (n - 1) as f64;
+            Point::new(x, 0.002 * (x * std::f64::consts::TAU / 0.005).sin(), 0.0)
+        })
+        .collect();
+    Polyline::new(vertices, false).unwrap()
+});
+
+/// Brute force over the window: samples every quarter segment; `Some((s, d))` when the
+/// nearest sample is unique (every sample within 1e-7 m of it lies within three samples).
+fn brute(path: &Polyline, x: &Point, lo: f64, hi: f64) -> Option<(f64, f64)> {
+    let step = path.length() / path.segment_count() as f64 / 4.0;
+    let n = ((hi - lo) / step).ceil() as usize;
+    let samples: Vec<(f64, f64)> = (0..=n)
+        .map(|k| {
+            let s = (lo + k as f64 * step).min(hi);
+            (s, (x - path.point(s)).norm())
+        })
+        .collect();
+    let (s_best, d_best) = samples.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let unique = samples
+        .iter()
+        .filter(|(_, d)| *d <= d_best + 1e-7)
+        .all(|(s, _)| (s - s_best).abs() <= 3.0 * step);
+    unique.then_some((s_best, d_best))
+}
+
+fn follow(path: &Polyline, start: f64, offset: [f64; 3], speed: f64, wobble: f64, ticks: usize) {
+    let curve: Path = path.clone().into();
+    let mut tracker = Tracker::new(TrackingConfig::default()).unwrap();
+    let step = path.length() / path.segment_count() as f64;
+    let mut s = start;
+    for k in 0..ticks {
+        s += speed * 1e-3 * (1.0 + wobble * (k as f64 * 0.37).sin());
+        let x = path.point(s) + Vector::new(offset[0], offset[1], offset[2]);
+        if let Some(prev) = tracker.s() {
+            let (lo, hi) = curve.tracking_window(prev, tracker.config().window_m);
+            let fast = path.nearest_in_range_by_blocks(&x, lo, hi);
+            let scan = path.nearest_in_range_by_scan(&x, lo, hi);
+            assert!(
+                (fast.s - scan.s).abs() <= 1e-12,
+                "tick {k}: s {} against the scan's {}",
+                fast.s,
+                scan.s
+            );
+            assert!((fast.distance - scan.distance).abs() <= 1e-15, "tick {k}");
+            assert!((fast.point - scan.point).norm() <= 1e-12, "tick {k}");
+            assert_eq!(fast.at_window_edge, scan.at_window_edge, "tick {k}");
+            if k % 7 == 0 {
+                if let Some((s_b, d_b)) = brute(path, &x, lo, hi) {
+                    assert!(
+                        fast.distance <= d_b + 1e-12,
+                        "tick {k}: farther than brute force"
+                    );
+                    assert!(
+                        (fast.s - s_b).abs() <= 2.0 * step,
+                        "tick {k}: s {} vs brute {s_b}",
+                        fast.s
+                    );
+                }
+            }
+        }
+        tracker.update(&curve, &x);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn blocks_find_the_scans_point_on_a_1e5_vertex_guide(
+        start in 0.0f64..0.33,
+        dx in -0.002f64..0.002, dy in -0.002f64..0.002, dz in -0.002f64..0.002,
+        speed in -0.3f64..0.3,
+        wobble in 0.0f64..0.9,
+    ) {
+        follow(&WAVY, start, [dx, dy, dz], speed, wobble, 150);
+    }
+
+    #[test]
+    fn blocks_find_the_scans_point_on_a_tight_zigzag(
+        start in 0.0f64..0.09,
+        dy in -0.004f64..0.004, dz in -0.003f64..0.003,
+        speed in -0.2f64..0.2,
+        wobble in 0.0f64..0.9,
+    ) {
+        follow(&ZIGZAG, start, [0.0, dy, dz], speed, wobble, 150);
+    }
+}
