@@ -243,9 +243,16 @@ impl Controller {
         x_p: &Point,
         field: &FieldSample,
         dt_s: f64,
+        external: &Vector,
     ) -> (Vector, Point, Vector, f64) {
         let (k_r, b_c) = (self.coupling.stiffness, self.coupling.coupling_damping);
-        let stretch = master.position - x_p;
+        // A force on the proxy beside the coupling spring's (a slave's reaction) acts as a
+        // shift of the spring's stretch: the semi-implicit solve is otherwise unchanged.
+        let stretch = if *external == Vector::zeros() {
+            master.position - x_p
+        } else {
+            master.position - x_p + external / k_r
+        };
         let law = self
             .fixture
             .proxy_law(
@@ -290,6 +297,18 @@ impl Controller {
 
     /// Runs one servo tick of period `dt_s` seconds for the master state read at its start.
     pub fn tick(&mut self, master: &MasterSample, dt_s: f64) -> TickOutput {
+        self.tick_with_proxy_force(master, dt_s, &Vector::zeros())
+    }
+
+    /// One tick with `external` acting on the proxy beside the coupling spring (a slave's
+    /// reaction through the second spring, N; see [`crate::teleop`]). Fixtures without a
+    /// proxy ignore it.
+    pub fn tick_with_proxy_force(
+        &mut self,
+        master: &MasterSample,
+        dt_s: f64,
+        external: &Vector,
+    ) -> TickOutput {
         if self.fault.is_some() {
             return self.latch(self.fault.unwrap_or(Fault::InvalidPeriod), master);
         }
@@ -338,7 +357,7 @@ impl Controller {
             if let Some(force) = self.fixture.direct_force(&field, &master.velocity) {
                 (force, master.position, master.velocity, 0.0)
             } else {
-                self.proxy_step(master, &x_p, &field, dt_s)
+                self.proxy_step(master, &x_p, &field, dt_s, external)
             };
 
         if !all_finite(&raw_force) {

@@ -12,6 +12,7 @@ pub mod controller;
 pub mod error;
 pub mod field;
 pub mod fixture;
+pub mod gravity;
 pub mod limits;
 pub mod path;
 pub mod pause;
@@ -20,6 +21,7 @@ pub mod registration;
 pub mod speed;
 pub mod stability;
 pub mod tank;
+pub mod teleop;
 pub mod tracking;
 
 /// The types most programs need.

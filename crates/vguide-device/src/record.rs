@@ -24,7 +24,7 @@ const fn col(name: &'static str, unit: &'static str, description: &'static str) 
 }
 
 /// Number of columns.
-pub const COLUMN_COUNT: usize = 37;
+pub const COLUMN_COUNT: usize = 52;
 
 /// Every column, in order.
 pub const COLUMNS: [Column; COLUMN_COUNT] = [
@@ -109,6 +109,49 @@ pub const COLUMNS: [Column; COLUMN_COUNT] = [
         "",
         "passivity controller's force scale this tick (1 when it did not act)",
     ),
+    col("xs_x", "m", "slave position (NaN without a slave), x"),
+    col("xs_y", "m", "slave position (NaN without a slave), y"),
+    col("xs_z", "m", "slave position (NaN without a slave), z"),
+    col("vs_x", "m/s", "slave velocity, x"),
+    col("vs_y", "m/s", "slave velocity, y"),
+    col("vs_z", "m/s", "slave velocity, z"),
+    col(
+        "xsd_x",
+        "m",
+        "slave set-point: the filtered, scaled proxy, x",
+    ),
+    col(
+        "xsd_y",
+        "m",
+        "slave set-point: the filtered, scaled proxy, y",
+    ),
+    col(
+        "xsd_z",
+        "m",
+        "slave set-point: the filtered, scaled proxy, z",
+    ),
+    col(
+        "fs_x",
+        "N",
+        "contact force on the slave from its environment, x",
+    ),
+    col(
+        "fs_y",
+        "N",
+        "contact force on the slave from its environment, y",
+    ),
+    col(
+        "fs_z",
+        "N",
+        "contact force on the slave from its environment, z",
+    ),
+    col(
+        "fg_x",
+        "N",
+        "gravity compensation added to the controller's force before the supervisor, x",
+    ),
+    col("fg_y", "N", "gravity compensation, y"),
+    col("fg_z", "N", "gravity compensation, z"),
 ];
 
 /// One servo tick.
@@ -156,6 +199,33 @@ pub struct TickRecord {
     pub tank_j: f64,
     /// The passivity controller's force scale.
     pub pc_scale: f64,
+    /// The slave, where one is configured (NaN otherwise).
+    pub slave: SlaveRecord,
+    /// The gravity compensation added to the controller's force, N (zero when off).
+    pub fg: Vector,
+}
+
+/// A slave's state in one tick (teleoperation; NaN without a slave).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlaveRecord {
+    /// Slave position, m.
+    pub xs: Point,
+    /// Slave velocity, m/s.
+    pub vs: Vector,
+    /// Its set-point, m.
+    pub xsd: Point,
+    /// Contact force on it from its environment, N.
+    pub fs: Vector,
+}
+
+impl SlaveRecord {
+    /// No slave: every value NaN.
+    pub const NONE: SlaveRecord = SlaveRecord {
+        xs: Point::new(f64::NAN, f64::NAN, f64::NAN),
+        vs: Vector::new(f64::NAN, f64::NAN, f64::NAN),
+        xsd: Point::new(f64::NAN, f64::NAN, f64::NAN),
+        fs: Vector::new(f64::NAN, f64::NAN, f64::NAN),
+    };
 }
 
 impl Default for TickRecord {
@@ -192,7 +262,16 @@ impl TickRecord {
             out[1 + 3 * i..4 + 3 * i].copy_from_slice(&v3(v));
         }
         let speed = self.speed();
-        out[22..].copy_from_slice(&[
+        let slave = [
+            self.slave.xs.coords,
+            self.slave.vs,
+            self.slave.xsd.coords,
+            self.slave.fs,
+        ];
+        for (i, v) in slave.iter().chain([&self.fg]).enumerate() {
+            out[37 + 3 * i..40 + 3 * i].copy_from_slice(&v3(v));
+        }
+        out[22..37].copy_from_slice(&[
             self.s,
             self.v_d,
             speed,
@@ -237,6 +316,13 @@ impl TickRecord {
             pc_damping: v[34],
             tank_j: v[35],
             pc_scale: v[36],
+            slave: SlaveRecord {
+                xs: v3(37).into(),
+                vs: v3(40),
+                xsd: v3(43).into(),
+                fs: v3(46),
+            },
+            fg: v3(49),
         }
     }
 }
@@ -274,6 +360,13 @@ mod tests {
             pc_damping: 3.0,
             tank_j: 0.125,
             pc_scale: 0.5,
+            slave: SlaveRecord {
+                xs: Point::new(0.01, 0.02, 0.03),
+                vs: Vector::new(0.1, 0.0, 0.0),
+                xsd: Point::new(0.011, 0.02, 0.03),
+                fs: Vector::new(0.0, 0.0, -1.0),
+            },
+            fg: Vector::new(0.0, 0.0, 0.3),
         };
         let v = r.values();
         assert_eq!(v[column_index("speed").unwrap()], 0.5);
@@ -287,6 +380,10 @@ mod tests {
         assert_eq!(v[column_index("pc_damping").unwrap()], 3.0);
         assert_eq!(v[column_index("tank_j").unwrap()], 0.125);
         assert_eq!(v[column_index("pc_scale").unwrap()], 0.5);
+        assert_eq!(v[column_index("xs_y").unwrap()], 0.02);
+        assert_eq!(v[column_index("xsd_x").unwrap()], 0.011);
+        assert_eq!(v[column_index("fs_z").unwrap()], -1.0);
+        assert_eq!(v[column_index("fg_z").unwrap()], 0.3);
         let back = TickRecord::from_values(&v);
         assert!(back.compute_us.is_nan());
         assert_eq!(

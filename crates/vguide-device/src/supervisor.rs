@@ -106,6 +106,10 @@ pub struct SupervisorInput {
     pub stretch_m: f64,
     /// The force the controller asks for, N.
     pub requested: Vector,
+    /// The part of `requested` that holds the device against a known load (the gravity
+    /// compensation), N: the safe engage's low-force test leaves it out, so a compensated
+    /// stylus can engage; it still ramps in with the rest.
+    pub held: Vector,
 }
 
 /// Safe-engage state.
@@ -428,7 +432,7 @@ impl Supervisor {
         if n > limit_n {
             force *= limit_n / n;
         }
-        let (scale, engaged_now) = self.engage_scale(n, dt);
+        let (scale, engaged_now) = self.engage_scale((input.requested - input.held).norm(), dt);
         force *= scale;
         let step = force - self.last_force;
         let max_step = self.config.max_force_rate_n_per_s * dt;

@@ -34,6 +34,7 @@ fn input(now: Duration, requested: Vector) -> SupervisorInput {
         velocity: Vector::zeros(),
         stretch_m: 0.0,
         requested,
+        held: Vector::zeros(),
     }
 }
 
@@ -159,6 +160,41 @@ fn safe_engage_waits_for_three_small_ticks_then_ramps() {
     assert!(ramp.windows(2).all(|w| w[1] >= w[0]));
     assert_eq!(s.engage_state(), Engage::Engaged);
     assert_eq!(step(&mut s, 1.0), 1.0);
+}
+
+#[test]
+fn a_held_load_does_not_count_against_safe_engage_but_still_ramps_in() {
+    let config = SafetyConfig {
+        engage_ramp_s: 0.1,
+        max_force_rate_n_per_s: 1e5,
+        ..SafetyConfig::default()
+    };
+    let held = Vector::new(0.0, 0.0, 0.3);
+    let with = |now, held_part| SupervisorInput {
+        held: held_part,
+        ..input(now, held + Vector::new(0.05, 0.0, 0.0))
+    };
+    // 0.3 N of gravity compensation plus 0.05 N of guidance: counted whole, it never
+    // engages; with the compensation marked as held, it engages after three ticks.
+    let mut counted = Supervisor::new(config, RATE, 3.3).unwrap();
+    let mut marked = Supervisor::new(config, RATE, 3.3).unwrap();
+    let mut now = Duration::ZERO;
+    let mut last = Vector::zeros();
+    for k in 0..200 {
+        now += T;
+        assert_eq!(
+            counted.step(&with(now, Vector::zeros())).force,
+            Vector::zeros()
+        );
+        last = marked.step(&with(now, held)).force;
+        if k == 50 {
+            // Half way through the ramp, the held part is ramped too: no jolt.
+            assert!(last.z > 0.0 && last.z < 0.3, "{last:?}");
+        }
+    }
+    assert_eq!(counted.engage_state(), Engage::WaitingForLowForce(0));
+    assert_eq!(marked.engage_state(), Engage::Engaged);
+    assert!((last - (held + Vector::new(0.05, 0.0, 0.0))).norm() < 1e-12);
 }
 
 #[test]

@@ -19,6 +19,7 @@ fn input(now: Duration, requested: Vector) -> SupervisorInput {
         velocity: Vector::zeros(),
         stretch_m: 0.0,
         requested,
+        held: Vector::zeros(),
     }
 }
 

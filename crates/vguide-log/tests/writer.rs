@@ -68,8 +68,10 @@ fn a_flipped_byte_is_reported_as_damage_not_as_fewer_states() {
         (5000, false, None)
     );
     let mut bytes = std::fs::read(&path).unwrap();
-    let middle = bytes.len() / 2;
-    bytes[middle] ^= 0x5a;
+    // Flip a byte in the middle of the file's middle chunk's compressed records (a flip in
+    // an index between chunks is harmless: every message still reads).
+    let at = middle_of_middle_chunk(&bytes);
+    bytes[at] ^= 0x5a;
     let flipped = dir.join("flipped.mcap");
     std::fs::write(&flipped, &bytes).unwrap();
     let s = vguide_log::summarise(&flipped).unwrap();
@@ -80,4 +82,28 @@ fn a_flipped_byte_is_reported_as_damage_not_as_fewer_states() {
     assert!(!s.truncated);
     assert!(s.state_messages < 5000);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The offset of the middle byte of the middle Chunk record's payload, found by walking the
+/// file's records (MCAP: an 8-byte magic, then opcode u8, length u64 LE, content).
+fn middle_of_middle_chunk(bytes: &[u8]) -> usize {
+    const CHUNK: u8 = 0x06;
+    let mut chunks = Vec::new();
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let op = bytes[at];
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if op == CHUNK {
+            chunks.push((at + 9, len));
+        }
+        if op == 0x0F {
+            break; // the footer
+        }
+        at += 9 + len;
+    }
+    assert!(!chunks.is_empty(), "the log holds chunks");
+    let (start, len) = chunks[chunks.len() / 2];
+    // Past the chunk's header fields (times, sizes, CRC, compression name), well inside
+    // its records.
+    start + len / 2 + len / 4
 }

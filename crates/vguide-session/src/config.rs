@@ -142,6 +142,9 @@ pub struct SessionConfig {
     pub ros_state: Option<CrtkConfig>,
     /// End the session once the tracked arclength reaches this, m.
     pub end_at_s: Option<f64>,
+    /// `[device] gravity_compensation`, checked: added to the controller's force before
+    /// the supervisor.
+    pub gravity: Option<vguide_core::gravity::GravityModel>,
     /// Things the user should know that do not stop the session.
     pub warnings: Vec<String>,
 }
@@ -339,6 +342,7 @@ impl SessionOptions {
             && scenario.session.end_at_path_end != Some(false)
             && !vguide_core::path::Curve::is_closed(path))
         .then(|| (vguide_core::path::Curve::length(path) - END_TOLERANCE_M).max(0.0));
+        let gravity = scenario.gravity_model().map_err(in_scenario)?;
         let stability = scenario
             .check_stability(
                 &controller,
@@ -377,6 +381,7 @@ impl SessionOptions {
         }
         Ok(SessionConfig {
             end_at_s,
+            gravity,
             warnings,
             backend: self.backend,
             lib: self.lib.clone(),

@@ -41,7 +41,8 @@ pub(crate) fn open_sim(
         path,
         spin_clock(),
         config.scenario.device.max_force,
-    );
+    )
+    .with_weight(scenario.weight);
     Ok(Parts {
         hand_force: Some(device.hand_force()),
         pointer: device.pointer(),

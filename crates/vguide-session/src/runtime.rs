@@ -190,6 +190,7 @@ fn launch<D: SessionDevice>(
         blend_s: config.session.blend,
         stop_on_fault: config.stop_on_fault,
         end_at_s: config.end_at_s,
+        gravity: config.gravity,
         ..LoopConfig::default()
     };
     let mut servo = ServoLoop::new(

@@ -14,6 +14,7 @@ pub mod realtime;
 pub mod reference;
 pub mod runner;
 pub mod scenario;
+pub mod slave;
 
 pub use error::SimError;
 pub use runner::{COLUMNS, Record};

@@ -44,6 +44,7 @@ pub struct SimulatedDevice<C: Clock> {
     hand_force: Arc<ForceCell>,
     enabled: bool,
     max_force_n: f64,
+    weight: Vector,
 }
 
 impl<C: Clock> SimulatedDevice<C> {
@@ -61,7 +62,14 @@ impl<C: Clock> SimulatedDevice<C> {
             hand_force: Arc::new(ForceCell::default()),
             enabled: false,
             max_force_n,
+            weight: Vector::zeros(),
         }
+    }
+
+    /// This device with the stylus's weight acting on it (`[device] weight`), N.
+    pub fn with_weight(mut self, weight: Vector) -> Self {
+        self.weight = weight;
+        self
     }
 
     /// The target cell of a pointer-led hand (`[input] kind = "pointer"`), device frame, m.
@@ -121,7 +129,8 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
             );
             self.hand_force.store(&hand);
             let steps = (elapsed / SUBSTEP_S).ceil().max(1.0) as usize;
-            self.device.step(&(applied + hand), elapsed, steps);
+            self.device
+                .step(&(applied + hand + self.weight), elapsed, steps);
             self.last = now;
         }
         Ok(DeviceSample {

@@ -113,6 +113,9 @@ impl OneDof {
                 0.0,
             ),
             force_limit_n: self.max_force,
+            slave: None,
+            weight: Vector::zeros(),
+            gravity: None,
         }
     }
 

@@ -28,11 +28,35 @@ impl Scenario {
             position: self.device.position(),
             velocity: self.device.velocity(),
         };
-        let out = self.controller.tick(&master, self.dt);
+        let reaction = self
+            .slave
+            .as_ref()
+            .map_or(vguide_core::path::Vector::zeros(), |s| s.reaction());
+        let out = self
+            .controller
+            .tick_with_proxy_force(&master, self.dt, &reaction);
+        // Gravity compensation joins the controller's force inside the force limit.
+        let gravity = self
+            .gravity
+            .map_or(vguide_core::path::Vector::zeros(), |g| {
+                g.force(&master.position)
+            });
+        let requested = match self.gravity {
+            None => out.force,
+            Some(_) => {
+                let sum = out.force + gravity;
+                let n = sum.norm();
+                if n > self.force_limit_n {
+                    sum * (self.force_limit_n / n)
+                } else {
+                    sum
+                }
+            }
+        };
         let port = self.passivity.step(
             &master.position,
             &master.velocity,
-            out.force,
+            requested,
             self.dt,
             self.force_limit_n,
         );
@@ -43,7 +67,12 @@ impl Scenario {
             &port.force,
             self.controller.field().path(),
         );
-        self.device.step(&(port.force + fh), self.dt, self.substeps);
+        self.device
+            .step(&(port.force + fh + self.weight), self.dt, self.substeps);
+        let slave = match self.slave.as_mut() {
+            Some(s) => s.step(&out.proxy_position, self.dt, self.substeps),
+            None => vguide_device::record::SlaveRecord::NONE,
+        };
         Record {
             t,
             xm: master.position,
@@ -66,6 +95,8 @@ impl Scenario {
             pc_damping: port.damping,
             tank_j: out.tank_j,
             pc_scale: port.scale,
+            slave,
+            fg: gravity,
         }
     }
 }

@@ -49,6 +49,9 @@ fn passive_fixture_holds_the_tangent_follower_on_a_circle_at_the_fixed_point_spe
             0.0,
         ),
         force_limit_n: 1e9,
+        slave: None,
+        weight: vguide_core::path::Vector::zeros(),
+        gravity: None,
     };
     let records = scenario.run_to_vec();
 

@@ -55,6 +55,9 @@ fn scenario(case: &Case, duration: f64) -> Scenario {
             0.0,
         ),
         force_limit_n: 1e9,
+        slave: None,
+        weight: vguide_core::path::Vector::zeros(),
+        gravity: None,
     }
 }
 

@@ -118,6 +118,9 @@ fn scenario(c: &Case) -> Scenario {
         warnings: Vec::new(),
         passivity: PassivityObserver::new(PassivityMode::Observe, 0.0),
         force_limit_n: 1e9,
+        slave: None,
+        weight: vguide_core::path::Vector::zeros(),
+        gravity: None,
     }
 }
 

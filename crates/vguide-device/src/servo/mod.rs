@@ -241,7 +241,12 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         if out.fault.is_none() && self.config.end_at_s.is_some_and(|end| out.field.s >= end) {
             self.reached_end = true;
         }
-        let requested = self.bumpless.apply(out.force, dt);
+        let gravity = self
+            .config
+            .gravity
+            .map_or(Vector::zeros(), |g| g.force(&master.position));
+        let from_controller = self.bumpless.apply(out.force, dt);
+        let requested = from_controller + gravity;
         if let Some(cause) = out.fault {
             if let Some(fault) = self.supervisor.latch(SafetyFault::Controller(cause)) {
                 self.emit(LogEvent::Fault { t, fault });
@@ -255,6 +260,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             velocity: master.velocity,
             stretch_m: (master.position - out.proxy_position).norm(),
             requested,
+            held: gravity,
         });
         if self.supervisor.fault().is_some() {
             self.bumpless.clear();
@@ -300,7 +306,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             xp: out.proxy_position,
             vp: out.proxy_velocity,
             fcm: force,
-            f_requested: requested,
+            f_requested: from_controller,
             fh: self
                 .hand_force
                 .as_ref()
@@ -325,6 +331,8 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             pc_damping: port.damping,
             tank_j: out.tank_j,
             pc_scale: port.scale,
+            slave: crate::record::SlaveRecord::NONE,
+            fg: gravity,
         };
         if !period.is_zero() {
             self.period_hist.record(period_ns);

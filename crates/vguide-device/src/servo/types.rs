@@ -63,6 +63,9 @@ pub struct LoopConfig {
     /// End the loop once the tracked arclength reaches this, m (an open path's end, less
     /// a tolerance). `None`: the path's end does not end the loop.
     pub end_at_s: Option<f64>,
+    /// Gravity compensation of the master, added to the controller's force before the
+    /// supervisor (so its limits apply to the sum). `None`: off.
+    pub gravity: Option<vguide_core::gravity::GravityModel>,
 }
 
 impl Default for LoopConfig {
@@ -74,6 +77,7 @@ impl Default for LoopConfig {
             stop_on_fault: true,
             blend_s: 0.2,
             end_at_s: None,
+            gravity: None,
         }
     }
 }

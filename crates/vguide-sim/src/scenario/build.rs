@@ -41,6 +41,12 @@ pub struct Scenario {
     pub passivity: vguide_device::passivity::PassivityObserver,
     /// The force limit the passivity controller's output is saturated to, N.
     pub force_limit_n: f64,
+    /// The slave following the proxy (`[slave]`), if any.
+    pub slave: Option<crate::slave::SimSlave>,
+    /// The simulated stylus's weight, a force on the device, N.
+    pub weight: Vector,
+    /// Gravity compensation added to the controller's force before the force limit.
+    pub gravity: Option<vguide_core::gravity::GravityModel>,
 }
 
 impl ScenarioConfig {
@@ -115,7 +121,23 @@ impl ScenarioConfig {
             warnings,
             passivity,
             force_limit_n: self.device.max_force,
+            slave: self.slave.as_ref().map(|t| t.build(dt)).transpose()?,
+            weight: Vector::new(
+                0.0,
+                0.0,
+                -check_within("device.weight", d.weight, 0.0, 10.0)?,
+            ),
+            gravity: self.gravity_model()?,
         })
+    }
+
+    /// `[device] gravity_compensation`, checked; `None` when not configured.
+    pub fn gravity_model(&self) -> Result<Option<vguide_core::gravity::GravityModel>, SimError> {
+        self.device
+            .gravity_compensation
+            .as_ref()
+            .map(super::GravitySpec::model)
+            .transpose()
     }
 
     /// The controller alone: path, speed profile, field, fixture, coupling, force limit

@@ -8,7 +8,7 @@ use vguide_core::prelude::*;
 
 use crate::error::{SimError, check_finite};
 
-pub(super) fn point(key: &str, v: [f64; 3]) -> Result<Point, SimError> {
+pub(crate) fn point(key: &str, v: [f64; 3]) -> Result<Point, SimError> {
     for (i, c) in v.iter().enumerate() {
         check_finite(&format!("{key}[{i}]"), *c)?;
     }

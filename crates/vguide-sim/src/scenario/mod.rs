@@ -14,6 +14,8 @@ mod data;
 mod stability;
 mod tables;
 
+pub(crate) use data::point;
+
 pub use build::*;
 pub use data::*;
 pub use stability::PeriodSource;
@@ -49,6 +51,8 @@ pub struct ScenarioConfig {
     pub session: SessionTable,
     /// `[crtk]`: where a CRTK device is on ROS 2; ignored by other devices.
     pub crtk: CrtkTable,
+    /// `[slave]`: a second device that follows the proxy (teleoperation); none by default.
+    pub slave: Option<crate::slave::SlaveTable>,
     /// Directory that relative file names are resolved against.
     #[serde(skip)]
     pub base_dir: PathBuf,

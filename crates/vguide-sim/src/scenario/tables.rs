@@ -47,6 +47,12 @@ pub struct DeviceConfig {
     pub coulomb: f64,
     /// Force limit, N. Default 3.3 (PHANToM Omni nominal maximum).
     pub max_force: f64,
+    /// The simulated stylus's weight, N, pulling along −z (simulation only). Default 0.
+    pub weight: f64,
+    /// Gravity compensation of the master, on every device: `[fx, fy, fz]` (N, constant)
+    /// or `{ constant = [..], gradient = [[..], [..], [..]] }` (N and N/m: `c + G x`).
+    /// Default none.
+    pub gravity_compensation: Option<GravitySpec>,
 }
 impl Default for DeviceConfig {
     fn default() -> Self {
@@ -55,7 +61,43 @@ impl Default for DeviceConfig {
             damping: 0.0,
             coulomb: 0.0,
             max_force: 3.3,
+            weight: 0.0,
+            gravity_compensation: None,
         }
+    }
+}
+
+/// `[device] gravity_compensation`: a constant force or an affine model.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum GravitySpec {
+    /// `[fx, fy, fz]`, N.
+    Constant([f64; 3]),
+    /// `c + G x`.
+    Affine {
+        /// `c`, N.
+        constant: [f64; 3],
+        /// `G`, row by row, N/m.
+        gradient: [[f64; 3]; 3],
+    },
+}
+
+impl GravitySpec {
+    /// The model, checked (finite, at most 10 N at the origin).
+    pub fn model(&self) -> Result<vguide_core::gravity::GravityModel, crate::error::SimError> {
+        use vguide_core::gravity::GravityModel;
+        let built = match self {
+            GravitySpec::Constant(c) => GravityModel::constant(Vector::from(*c)),
+            GravitySpec::Affine { constant, gradient } => GravityModel::affine(
+                Vector::from(*constant),
+                nalgebra::Matrix3::from_row_slice(&gradient.concat()),
+            ),
+        };
+        built.map_err(|e| crate::error::SimError::OutOfRange {
+            key: "device.gravity_compensation".into(),
+            value: format!("{self:?}"),
+            range: e.to_string(),
+        })
     }
 }
 

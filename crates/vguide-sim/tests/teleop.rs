@@ -1,0 +1,192 @@
+//! Teleoperation through the proxy with the simulated slave: motion scaling in the steady
+//! state, the tremor filter's attenuation (a Fourier fit at 10 Hz) and its stated lag for
+//! slow motion, and a wall felt at the master as `force_scale` times the contact force,
+//! without oscillation.
+
+use std::path::Path as FsPath;
+
+use vguide_core::path::Vector;
+use vguide_sim::input::HandInput;
+use vguide_sim::runner::Record;
+use vguide_sim::{Scenario, ScenarioConfig};
+
+fn scenario(fixture: &str, slave: &str, duration: f64) -> Scenario {
+    let text = format!(
+        r#"
+[sim]
+dt = 0.001
+duration = {duration}
+substeps = 4
+[device]
+mass = 0.06
+damping = 0.35
+[coupling]
+stiffness = 200.0
+admittance = 1.0
+[path]
+kind = "line"
+start = [0.0, 0.0, 0.0]
+end = [0.2, 0.0, 0.0]
+[speed]
+kind = "constant"
+value = 0.05
+[fixture]
+{fixture}
+[input]
+kind = "none"
+[slave]
+{slave}
+"#
+    );
+    ScenarioConfig::from_toml_str(&text, FsPath::new("test"), FsPath::new("."))
+        .unwrap()
+        .build()
+        .unwrap()
+}
+
+/// A force table along `direction`, sampled every millisecond.
+fn table(duration: f64, direction: Vector, f: impl Fn(f64) -> f64) -> HandInput {
+    let n = (duration * 1000.0) as usize + 1;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 * 1e-3).collect();
+    let f = t.iter().map(|&t| direction * f(t)).collect();
+    HandInput::Table { t, f }
+}
+
+#[test]
+fn a_slave_at_scale_0_2_moves_a_fifth_of_the_master() {
+    let mut s = scenario(
+        "kind = \"passive\"\nspeed_guidance = false",
+        "scale = 0.2\nforce_scale = 1.0",
+        3.0,
+    );
+    // 0.17 N along the line for 0.5 s, then the hand lets go: about 50 mm of travel.
+    s.input = table(3.0, Vector::x(), |t| if t < 0.5 { 0.17 } else { 0.0 });
+    let records = s.run_to_vec();
+    let (first, last) = (records[0], records[records.len() - 1]);
+    let master = last.xm.x - first.xm.x;
+    let slave = last.slave.xs.x - first.slave.xs.x;
+    assert!((0.045..0.055).contains(&master), "master moved {master} m");
+    assert!(
+        (slave / master - 0.2).abs() <= 0.2 * 0.02,
+        "slave moved {slave} m for the master's {master} m: ratio {}",
+        slave / master
+    );
+    assert!(
+        last.vm.norm() < 1e-4 && last.slave.vs.norm() < 1e-4,
+        "at rest"
+    );
+}
+
+/// Least-squares fit of `a + b t + c sin(ωt) + d cos(ωt)`: returns `(a, b, amplitude)`.
+fn fit(t: &[f64], y: &[f64], hz: f64) -> (f64, f64, f64) {
+    let w = std::f64::consts::TAU * hz;
+    let rows: Vec<[f64; 4]> = t
+        .iter()
+        .map(|&t| [1.0, t, (w * t).sin(), (w * t).cos()])
+        .collect();
+    let mut ata = nalgebra::Matrix4::<f64>::zeros();
+    let mut aty = nalgebra::Vector4::<f64>::zeros();
+    for (r, &y) in rows.iter().zip(y) {
+        let r = nalgebra::Vector4::from_column_slice(r);
+        ata += r * r.transpose();
+        aty += r * y;
+    }
+    let c = ata.lu().solve(&aty).unwrap();
+    (c[0], c[1], (c[2] * c[2] + c[3] * c[3]).sqrt())
+}
+
+#[test]
+fn the_tremor_filter_takes_10_hz_out_and_lets_slow_motion_through_late_by_its_lag() {
+    let mut s = scenario(
+        "kind = \"passive\"\nspeed_guidance = false",
+        "scale = 1.0\nforce_scale = 1.0\ntremor_filter_hz = 4.0",
+        4.0,
+    );
+    let lag = s.slave.as_ref().unwrap().coupling().lag_s();
+    assert!(
+        (lag - 2.6131 / (std::f64::consts::TAU * 4.0)).abs() < 1e-4,
+        "{lag}"
+    );
+    // A slow push of 0.02 N with 0.05 N of 10 Hz tremor on top.
+    s.input = table(4.0, Vector::x(), |t| {
+        0.02 + 0.05 * (std::f64::consts::TAU * 10.0 * t).sin()
+    });
+    let records: Vec<Record> = s.run_to_vec();
+    let window: Vec<&Record> = records.iter().filter(|r| r.t >= 2.0).collect();
+    let t: Vec<f64> = window.iter().map(|r| r.t).collect();
+    let xp: Vec<f64> = window.iter().map(|r| r.xp.x).collect();
+    let xs: Vec<f64> = window.iter().map(|r| r.slave.xs.x).collect();
+    let (ap, bp, tremor_p) = fit(&t, &xp, 10.0);
+    let (as_, bs, tremor_s) = fit(&t, &xs, 10.0);
+    let db = 20.0 * (tremor_s / tremor_p).log10();
+    assert!(tremor_p > 1e-5, "the proxy really trembles: {tremor_p} m");
+    assert!(
+        db <= -20.0,
+        "slave 10 Hz motion only {db:.1} dB below the proxy's"
+    );
+    // Slow motion: the same speed, arriving late by the filter's lag plus the arm's own
+    // (its damping over the spring's stiffness, 2/500 s).
+    assert!(
+        bp > 0.01 && (bs / bp - 1.0).abs() < 0.01,
+        "speeds {bp} and {bs}"
+    );
+    let t_mid = 3.0;
+    let delay = ((ap + bp * t_mid) - (as_ + bs * t_mid)) / bp;
+    let expected = lag + 2.0 / 500.0;
+    assert!(
+        (delay - expected).abs() < 0.05 * expected,
+        "slow motion late by {delay:.4} s, expected {expected:.4} s"
+    );
+}
+
+#[test]
+fn a_wall_is_felt_at_force_scale_times_the_contact_force_without_oscillation() {
+    let force_scale = 0.5;
+    let k_wall = 5000.0;
+    let mut s = scenario(
+        "kind = \"free\"",
+        &format!(
+            "scale = 1.0\nforce_scale = {force_scale}\nwall_point = [0.0, 0.0, -0.005]\n\
+             wall_normal = [0.0, 0.0, 1.0]\nwall_stiffness = {k_wall}\nwall_damping = 5.0"
+        ),
+        4.0,
+    );
+    // The hand pushes down with force_scale × 1 N: 1 N of contact balances it.
+    s.input = HandInput::Table {
+        t: vec![0.0, 4.0],
+        f: vec![Vector::z() * -force_scale; 2],
+    };
+    let records = s.run_to_vec();
+    let end: Vec<&Record> = records.iter().filter(|r| r.t >= 3.0).collect();
+    let contact = end.iter().map(|r| r.slave.fs.z).sum::<f64>() / end.len() as f64;
+    // The device pushes the master back up, away from the wall.
+    let felt = end.iter().map(|r| r.fcm.z).sum::<f64>() / end.len() as f64;
+    assert!((contact - 1.0).abs() < 0.05, "contact {contact} N");
+    assert!(
+        (felt - force_scale * contact).abs() <= 0.05 * force_scale * contact,
+        "felt {felt} N for {contact} N of contact"
+    );
+    // Penetration: never deeper than the wall's stiffness allows for the largest contact
+    // force seen, and at rest 1 N / k.
+    let deepest = records
+        .iter()
+        .map(|r| -0.005 - r.slave.xs.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let largest = records.iter().map(|r| r.slave.fs.z).fold(0.0, f64::max);
+    assert!(
+        deepest <= largest / k_wall * 1.05 + 1e-9,
+        "{deepest} m for {largest} N"
+    );
+    let rest_depth = -0.005 - end[end.len() - 1].slave.xs.z;
+    assert!((rest_depth - contact / k_wall).abs() < 0.05 * contact / k_wall);
+    // Nothing oscillates: still at the end, and the device port never gave out energy.
+    assert!(
+        end.iter()
+            .all(|r| r.slave.vs.norm() < 1e-4 && r.vm.norm() < 1e-4)
+    );
+    let e_min = records
+        .iter()
+        .map(|r| r.e_obs)
+        .fold(f64::INFINITY, f64::min);
+    assert!(e_min >= -1e-6, "energy at the port {e_min} J");
+}
