@@ -19,6 +19,7 @@ pub mod record;
 pub mod rt;
 pub mod safety;
 pub mod servo;
+pub mod slave;
 pub mod snapshot;
 pub mod stats;
 pub mod supervisor;

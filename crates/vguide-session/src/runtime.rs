@@ -207,6 +207,16 @@ fn launch<D: SessionDevice>(
     if let Some(cell) = parts.hand_force {
         servo = servo.with_hand_force(cell);
     }
+    if let Some(table) = &config.scenario.slave {
+        // Validated with the scenario; built here for the session's period.
+        let slave = table
+            .build(1.0 / config.rate_hz)
+            .map_err(|source| SessionError::Scenario {
+                origin: config.origin.clone(),
+                source,
+            })?;
+        servo = servo.with_slave(Box::new(slave));
+    }
     let (realtime, rate) = (config.realtime, config.rate_hz);
     let thread = std::thread::Builder::new()
         .name("vguide-servo".into())

@@ -95,9 +95,11 @@ pub struct SimSlave {
     coupling: SlaveCoupling,
     arm: SimDevice,
     wall: Option<Wall>,
-    /// The spring's reaction on the proxy from the last tick, N.
+    /// The contact force reflected onto the proxy, from the last tick, N.
     reaction: Vector,
     state: SlaveRecord,
+    /// No longer driven: the spring's force is zero from now on.
+    released: bool,
 }
 
 impl SlaveTable {
@@ -158,6 +160,7 @@ impl SlaveTable {
             wall,
             reaction: Vector::zeros(),
             state: SlaveRecord::NONE,
+            released: false,
         })
     }
 }
@@ -184,6 +187,11 @@ impl SimSlave {
         let command = self
             .coupling
             .step(x_p, &self.arm.position(), &self.arm.velocity(), dt);
+        let drive = if self.released {
+            Vector::zeros()
+        } else {
+            command.force
+        };
         let n = substeps.max(1);
         let h = dt / n as f64;
         let mut contact = Vector::zeros();
@@ -191,9 +199,13 @@ impl SimSlave {
             contact = self.wall.map_or(Vector::zeros(), |w| {
                 w.force(&self.arm.position(), &self.arm.velocity())
             });
-            self.arm.step(&(command.force + contact), h, 1);
+            self.arm.step(&(drive + contact), h, 1);
         }
-        self.reaction = self.coupling.reaction(&contact);
+        self.reaction = if self.released {
+            Vector::zeros()
+        } else {
+            self.coupling.reaction(&contact)
+        };
         self.state = SlaveRecord {
             xs: self.arm.position(),
             vs: self.arm.velocity(),
@@ -201,5 +213,26 @@ impl SimSlave {
             fs: contact,
         };
         self.state
+    }
+}
+
+impl vguide_device::slave::SlaveLink for SimSlave {
+    fn reaction(&self) -> Vector {
+        self.reaction
+    }
+    fn step(&mut self, x_p: &Point, dt: f64) -> SlaveRecord {
+        // A real-time tick of up to 0.1 s, in sub-steps of at most 0.1 ms.
+        let substeps = ((dt / 1e-4).ceil() as usize).clamp(1, 1000);
+        SimSlave::step(self, x_p, dt, substeps)
+    }
+    fn release(&mut self) {
+        self.released = true;
+    }
+}
+
+impl SimSlave {
+    /// Whether the slave has been released (no longer driven).
+    pub fn is_released(&self) -> bool {
+        self.released
     }
 }

@@ -59,6 +59,7 @@ pub struct ServoLoop<D: HapticDevice, C: Clock> {
     ticks: u64,
     reached_end: bool,
     passivity_acting: bool,
+    slave: Option<Box<dyn crate::slave::SlaveLink>>,
 }
 
 impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
@@ -102,6 +103,22 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             ticks: 0,
             reached_end: false,
             passivity_acting: false,
+            slave: None,
+        }
+    }
+
+    /// Drives `slave` from the proxy every tick (teleoperation through the proxy): its
+    /// reflected force joins the proxy update, and it is released on a fault and at the
+    /// end.
+    pub fn with_slave(mut self, slave: Box<dyn crate::slave::SlaveLink>) -> Self {
+        self.slave = Some(slave);
+        self
+    }
+
+    /// Stops driving the slave, if there is one.
+    fn release_slave(&mut self) {
+        if let Some(s) = self.slave.as_mut() {
+            s.release();
         }
     }
 
@@ -237,7 +254,13 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
 
         self.apply_commands(t);
         let master = self.read_master(t, dt);
-        let out = self.controller.tick(&master, dt);
+        let reaction = match (&self.slave, self.supervisor.fault()) {
+            (Some(s), None) => s.reaction(),
+            _ => Vector::zeros(),
+        };
+        let out = self
+            .controller
+            .tick_with_proxy_force(&master, dt, &reaction);
         if out.fault.is_none() && self.config.end_at_s.is_some_and(|end| out.field.s >= end) {
             self.reached_end = true;
         }
@@ -296,6 +319,13 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         if let Err(e) = self.device.command_force(force) {
             self.device_error(&e, t);
         }
+        if self.supervisor.fault().is_some() {
+            self.release_slave();
+        }
+        let slave = match self.slave.as_mut() {
+            Some(s) => s.step(&out.proxy_position, dt),
+            None => crate::record::SlaveRecord::NONE,
+        };
         let compute = self.clock.now().saturating_sub(now);
         let period_ns = period.as_nanos() as u64;
         let compute_ns = compute.as_nanos() as u64;
@@ -331,7 +361,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             pc_damping: port.damping,
             tank_j: out.tank_j,
             pc_scale: port.scale,
-            slave: crate::record::SlaveRecord::NONE,
+            slave,
             fg: gravity,
         };
         if !period.is_zero() {
@@ -361,6 +391,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
             Err(_) => {
                 let _ = self.device.command_force(Vector::zeros());
                 let _ = self.device.disable();
+                self.release_slave();
                 let fault = SafetyFault::Stopped {
                     why: "panic in the servo loop",
                 };
@@ -423,6 +454,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
     ) -> LoopReport {
         let _ = self.device.command_force(Vector::zeros());
         let _ = self.device.disable();
+        self.release_slave();
         LoopReport {
             ticks: self.ticks,
             elapsed_s,
