@@ -157,6 +157,18 @@ class View {
     g.strokeStyle = '#e0457b'; g.lineWidth = 2; g.fillStyle = '#fff';
     g.beginPath(); g.arc(px, py, 6, 0, 7); g.fill(); g.stroke();
     g.fillStyle = '#111'; g.beginPath(); g.arc(mx, my, 4, 0, 7); g.fill();
+    this.drawSlave(g, m);
+  }
+  // A configured slave beside the master: a square at the slave, a ring at its set-point
+  // (in the slave's own frame, so a scaled slave stays near where it started).
+  drawSlave(g, m) {
+    const has = Number.isFinite(m.xs_x);
+    $('slave-legend').hidden = !has;
+    if (!has) return;
+    const [sx, sy] = this.toPx([m.xs_x, m.xs_y, m.xs_z]);
+    const [dx, dy] = this.toPx([m.xsd_x, m.xsd_y, m.xsd_z]);
+    g.strokeStyle = '#7048e8'; g.lineWidth = 1.5; g.beginPath(); g.arc(dx, dy, 7, 0, 7); g.stroke();
+    g.fillStyle = '#7048e8'; g.fillRect(sx - 4, sy - 4, 8, 8);
   }
 }
 
