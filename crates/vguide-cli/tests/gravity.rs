@@ -71,3 +71,52 @@ fn a_session_adds_the_compensation_to_the_controllers_force_and_logs_it() {
     let z = num(last, col("xm_z"));
     assert!(z.abs() < 0.005, "the stylus sagged to {z} m");
 }
+
+#[test]
+fn calibration_on_the_simulated_device_prints_the_weight_it_was_given() {
+    let dir = common::scratch_in("gravity", "calibrate");
+    let config = dir.join("w.toml");
+    std::fs::write(&config, "[device]\nweight = 0.3\n[path]\nkind = \"line\"\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vguide"))
+        .args([
+            "devices",
+            "--calibrate-gravity",
+            "--config",
+            config.to_str().unwrap(),
+        ])
+        .args(["--hold", "1.0", "--out", dir.join("logs").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("gravity_compensation = ["))
+        .unwrap_or_else(|| panic!("no constant model line:\n{stdout}"));
+    let numbers: Vec<f64> = line["gravity_compensation = [".len()..]
+        .split(']')
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.trim().parse().unwrap())
+        .collect();
+    assert!((numbers[2] - 0.3).abs() <= 0.015, "{line}");
+    assert!(numbers[0].abs() < 0.01 && numbers[1].abs() < 0.01, "{line}");
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("pose ")).count(), 5);
+    // A bad option is refused with its name.
+    let bad = Command::new(env!("CARGO_BIN_EXE_vguide"))
+        .args(["devices", "--calibrate-gravity", "--poses", "0"])
+        .args(["--out", dir.join("bad").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--poses"));
+    assert!(
+        !dir.join("bad").exists(),
+        "nothing written for a bad option"
+    );
+}

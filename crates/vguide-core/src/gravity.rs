@@ -6,7 +6,7 @@
 //! The compensation is added to the controller's force before the safety supervisor, so
 //! the force limit applies to the sum, and it is logged (`fg_*`).
 
-use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::Matrix3;
 
 use crate::error::{CoreError, CoreResult};
 use crate::path::{Point, Vector};
@@ -70,25 +70,27 @@ impl GravityModel {
         if samples.len() < 4 {
             return constant_only;
         }
-        // Normal equations of [1, x, y, z] → f, one right-hand side per force axis.
-        let mut ata = SMatrix::<f64, 4, 4>::zeros();
-        let mut atb = SMatrix::<f64, 4, 3>::zeros();
+        // Centred: f − f̄ = G (x − x̄), so G = Sᵀ C⁻¹ with C the poses' scatter and S
+        // their cross-scatter with the forces; c = f̄ − G x̄.
+        let x_mean = samples.iter().map(|(x, _)| x.coords).sum::<Vector>() / n;
+        let mut c = Matrix3::<f64>::zeros();
+        let mut cross = Matrix3::<f64>::zeros();
         for (x, f) in samples {
-            let row = SVector::<f64, 4>::new(1.0, x.x, x.y, x.z);
-            ata += row * row.transpose();
-            atb += row * f.transpose();
+            let dx = x.coords - x_mean;
+            c += dx * dx.transpose();
+            cross += dx * (f - mean).transpose();
         }
-        // Poses that do not span three dimensions leave the system singular.
-        let scale = ata.diagonal().max().max(1e-300);
-        let Some(solution) = ata
-            .lu()
-            .solve(&atb)
-            .filter(|_| ata.determinant().abs() > 1e-12 * scale.powi(4))
-        else {
+        // Poses that do not span three dimensions (coplanar, collinear) leave C singular.
+        let eig = c.symmetric_eigenvalues();
+        let spans = eig.min() > 1e-9 * eig.max().max(f64::MIN_POSITIVE);
+        if !spans {
+            return constant_only;
+        }
+        let Some(c_inv) = c.try_inverse() else {
             return constant_only;
         };
-        let constant = Vector::new(solution[(0, 0)], solution[(0, 1)], solution[(0, 2)]);
-        let gradient = solution.fixed_view::<3, 3>(1, 0).transpose();
+        let gradient = cross.transpose() * c_inv;
+        let constant = mean - gradient * x_mean;
         Self::affine(constant, gradient).ok().or(constant_only)
     }
 }

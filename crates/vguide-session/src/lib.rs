@@ -30,6 +30,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod calibrate;
 pub mod config;
 pub mod crtk_sim;
 pub mod driver;
