@@ -3,56 +3,16 @@
 
 mod common;
 
-use std::process::Command;
-
 #[test]
 fn a_session_drives_and_logs_the_slave_at_its_scale() {
     let dir = common::scratch_in("teleop", "run");
-    let config = dir.join("t.toml");
-    std::fs::write(
-        &config,
+    let (h, rows) = common::session_rows(
+        &dir,
         "[fixture]\nkind = \"passive\"\n[input]\nkind = \"tangent\"\nmagnitude = 0.1\n\
          [slave]\nscale = 0.25\n",
-    )
-    .unwrap();
-    let log = dir.join("t.mcap");
-    let vguide = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_vguide"))
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
-    vguide(&[
-        "run",
-        "--device",
-        "sim",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
         "1.5",
-        "--realtime",
-        "off",
-        "--log",
-        log.to_str().unwrap(),
-        "-q",
-    ]);
-    let csv = dir.join("t.csv");
-    vguide(&[
-        "log",
-        "export",
-        "--csv",
-        csv.to_str().unwrap(),
-        log.to_str().unwrap(),
-    ]);
-    let mut reader = csv::Reader::from_path(&csv).unwrap();
-    let h = reader.headers().unwrap().clone();
+    );
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
-    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     let num = |r: &csv::StringRecord, name: &str| r[col(name)].parse::<f64>().unwrap();
     assert!(rows.len() > 1000, "{} ticks", rows.len());
     assert!(

@@ -25,3 +25,47 @@ pub fn scratch_in(group: &str, name: &str) -> PathBuf {
 pub fn is_png(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
 }
+
+/// The ticks of a session: `vguide run --device sim` on the scenario `toml` for
+/// `duration` s (not real time), its log exported to CSV; the header and the rows.
+pub fn session_rows(
+    dir: &Path,
+    toml: &str,
+    duration: &str,
+) -> (csv::StringRecord, Vec<csv::StringRecord>) {
+    let config = dir.join("session.toml");
+    std::fs::write(&config, toml).unwrap();
+    let (log, csv_path) = (dir.join("session.mcap"), dir.join("session.csv"));
+    let ok = |args: &[&str]| {
+        let out = vguide(args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    ok(&[
+        "run",
+        "--device",
+        "sim",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        duration,
+        "--realtime",
+        "off",
+        "--log",
+        log.to_str().unwrap(),
+        "-q",
+    ]);
+    ok(&[
+        "log",
+        "export",
+        "--csv",
+        csv_path.to_str().unwrap(),
+        log.to_str().unwrap(),
+    ]);
+    let mut reader = csv::Reader::from_path(&csv_path).unwrap();
+    let header = reader.headers().unwrap().clone();
+    (header, reader.records().map(Result::unwrap).collect())
+}
