@@ -11,6 +11,7 @@ use crate::error::SimError;
 mod applies;
 mod build;
 mod data;
+mod gravity;
 mod stability;
 mod tables;
 
@@ -18,6 +19,7 @@ pub(crate) use data::point;
 
 pub use build::*;
 pub use data::*;
+pub use gravity::GravitySpec;
 pub use stability::PeriodSource;
 pub use tables::*;
 
