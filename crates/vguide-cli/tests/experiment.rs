@@ -1,23 +1,13 @@
 //! `vguide experiment` and `vguide sweep` as a user runs them.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 
 mod common;
-use common::{is_png, vguide};
+use common::{is_png, ok, vguide};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch_in("cli-exp", name)
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 #[test]

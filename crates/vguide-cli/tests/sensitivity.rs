@@ -1,22 +1,10 @@
 //! `vguide experiment --sensitivity` as a user runs it.
 
-use std::process::Output;
-
 mod common;
-use common::vguide;
+use common::{ok, vguide};
 
 fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch_in("cli-sens", name)
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 /// `--sensitivity` on the trajectory test: the nominal study is untouched, every model
