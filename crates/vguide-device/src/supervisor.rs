@@ -87,6 +87,9 @@ pub enum SafetyFault {
         /// SIGINT, SIGTERM or panic.
         why: &'static str,
     },
+    /// The slave (teleoperation) faulted on its own limits.
+    #[error("{0}")]
+    Slave(crate::slave::SlaveFault),
 }
 
 /// What the supervisor is told each tick.

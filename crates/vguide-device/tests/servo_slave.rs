@@ -7,7 +7,9 @@ use vguide_core::prelude::*;
 use vguide_device::clock::FakeClock;
 use vguide_device::record::SlaveRecord;
 use vguide_device::servo::{LoopConfig, ServoLoop};
-use vguide_device::slave::SlaveLink;
+use vguide_device::servo::LogEvent;
+use vguide_device::slave::{SlaveFault, SlaveLink};
+use vguide_device::supervisor::SafetyFault;
 use vguide_device::supervisor::{SafetyConfig, Supervisor};
 use vguide_sim::device::{DeviceParams, SimDevice};
 use vguide_sim::input::HandInput;
@@ -27,6 +29,8 @@ struct Recorded {
     slave: SimSlave,
     seen: Arc<Mutex<Seen>>,
     start: Option<Point>,
+    /// From this step on the slave reports a watchdog fault of its own.
+    fault_at: Option<usize>,
 }
 
 impl SlaveLink for Recorded {
@@ -41,6 +45,16 @@ impl SlaveLink for Recorded {
         seen.moved_m = seen.moved_m.max((r.xs - start).norm());
         r
     }
+    fn fault(&self) -> Option<SlaveFault> {
+        let steps = self.seen.lock().unwrap().steps;
+        match self.fault_at {
+            Some(at) if steps >= at => Some(SlaveFault::Watchdog {
+                age_ms: 80.0,
+                limit_ms: 50.0,
+            }),
+            _ => SlaveLink::fault(&self.slave),
+        }
+    }
     fn release(&mut self) {
         self.slave.release();
         let mut seen = self.seen.lock().unwrap();
@@ -50,7 +64,11 @@ impl SlaveLink for Recorded {
     }
 }
 
-fn run(max_velocity: f64, ticks: u64) -> (vguide_device::servo::LoopReport, Seen) {
+/// What a run gave: the loop's report, what the slave saw, and the force commanded to the
+/// master at each tick.
+type Run = (vguide_device::servo::LoopReport, Seen, Vec<Vector>);
+
+fn run(max_velocity: f64, ticks: u64, fault_at: Option<usize>) -> Run {
     let clock = FakeClock::new();
     let device = SimDevice::new(
         DeviceParams {
@@ -84,22 +102,31 @@ fn run(max_velocity: f64, ticks: u64) -> (vguide_device::servo::LoopReport, Seen
         slave: table.build(1e-3).unwrap(),
         seen: seen.clone(),
         start: None,
+        fault_at,
     };
     let config = LoopConfig {
         ticks: Some(ticks),
         ..LoopConfig::default()
     };
-    let mut servo =
-        ServoLoop::new(device, controller, supervisor, clock, config).with_slave(Box::new(slave));
+    let (producer, mut consumer) = rtrb::RingBuffer::new(1 << 14);
+    let mut servo = ServoLoop::new(device, controller, supervisor, clock, config)
+        .with_slave(Box::new(slave))
+        .with_log(producer);
     let report = servo.run_guarded();
     drop(servo);
+    let mut forces = Vec::new();
+    while let Ok(event) = consumer.pop() {
+        if let LogEvent::Tick(r) = event {
+            forces.push(r.fcm);
+        }
+    }
     let seen = Arc::try_unwrap(seen).unwrap().into_inner().unwrap();
-    (report, seen)
+    (report, seen, forces)
 }
 
 #[test]
 fn the_slave_follows_every_tick_and_is_released_at_the_end() {
-    let (report, seen) = run(1.0, 2000);
+    let (report, seen, _) = run(1.0, 2000, None);
     assert_eq!(report.fault, None);
     assert_eq!(seen.steps, 2000, "a step per tick");
     assert!(
@@ -117,7 +144,7 @@ fn the_slave_follows_every_tick_and_is_released_at_the_end() {
 #[test]
 fn a_fault_releases_the_slave_at_once() {
     // The hand pushes the master past 0.05 m/s: a velocity fault latches.
-    let (report, seen) = run(0.05, 5000);
+    let (report, seen, _) = run(0.05, 5000, None);
     assert!(report.fault.is_some(), "{report:?}");
     let at = seen.released_at.expect("released");
     assert!(
@@ -125,4 +152,25 @@ fn a_fault_releases_the_slave_at_once() {
         "released at step {at} of {}",
         seen.steps
     );
+}
+
+#[test]
+fn a_slave_fault_latches_as_the_sessions_and_zeroes_the_master() {
+    // The slave reports a fault of its own once it has made 1500 steps, well after the
+    // safe engage has brought the master's force in.
+    let (report, seen, forces) = run(1.0, 3000, Some(1500));
+    assert!(
+        matches!(
+            report.fault,
+            Some(SafetyFault::Slave(SlaveFault::Watchdog { .. }))
+        ),
+        "{report:?}"
+    );
+    // Its fault is seen at the next tick, before the master is commanded: that tick
+    // commands zero, and the loop stops on the fault (the default) after it.
+    assert_eq!(forces.len(), 1501, "the loop stopped on the latching tick");
+    let pushed = forces[..1500].iter().map(|f| f.norm()).fold(0.0, f64::max);
+    assert!(pushed > 0.05, "the master was asked for force: {pushed} N");
+    assert_eq!(forces[1500], Vector::zeros());
+    assert_eq!(seen.released_at, Some(1500), "released before its next step");
 }

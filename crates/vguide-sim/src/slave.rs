@@ -225,6 +225,10 @@ impl vguide_device::slave::SlaveLink for SimSlave {
         let substeps = ((dt / 1e-4).ceil() as usize).clamp(1, 1000);
         SimSlave::step(self, x_p, dt, substeps)
     }
+    /// A simulated arm has no limits of its own to break.
+    fn fault(&self) -> Option<vguide_device::slave::SlaveFault> {
+        None
+    }
     fn release(&mut self) {
         self.released = true;
     }

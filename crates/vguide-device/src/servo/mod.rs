@@ -115,6 +115,15 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         self
     }
 
+    /// Latches the slave's own fault (from its last step) as the session's.
+    fn latch_slave_fault(&mut self, t: f64) {
+        if let Some(cause) = self.slave.as_ref().and_then(|s| s.fault()) {
+            if let Some(fault) = self.supervisor.latch(SafetyFault::Slave(cause)) {
+                self.emit(LogEvent::Fault { t, fault });
+            }
+        }
+    }
+
     /// Stops driving the slave, if there is one.
     fn release_slave(&mut self) {
         if let Some(s) = self.slave.as_mut() {
@@ -275,6 +284,7 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
                 self.emit(LogEvent::Fault { t, fault });
             }
         }
+        self.latch_slave_fault(t);
         let decision = self.supervisor.step(&SupervisorInput {
             now,
             sample_time: self.last_sample_time,
