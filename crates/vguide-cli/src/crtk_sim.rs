@@ -43,24 +43,34 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let report = crtk_sim::run(&options, |config, peer| {
         eprintln!(
-            "crtk-sim: the simulated device as a CRTK device at {} on DDS domain {}: measured_cp/measured_cv at {} Hz, servo_cf applied and held, operating_state DISABLED until a state_command enable; Ctrl-C stops",
+            "crtk-sim: the simulated device as a CRTK device at {} on DDS domain {}: measured_cp/measured_cv at {} Hz, servo_cf applied and held, servo_cp followed by a PD law ({} N/m, {} N·s/m), operating_state DISABLED until a state_command enable; Ctrl-C stops",
             config.namespace(),
             config.domain_id(),
-            peer.publish_hz
+            peer.publish_hz,
+            peer.position_stiffness,
+            peer.position_damping
         );
     })?;
     let f = report.held_force_n;
     println!(
-        "crtk-sim: {} ticks, {} samples published, {} servo_cf applied ({} refused as non-finite), {} enables, largest force {:.3} N, command held at the end [{:.4}, {:.4}, {:.4}] N",
+        "crtk-sim: {} ticks, {} samples published, {} servo_cf applied ({} refused as non-finite), {} servo_cp followed ({} refused), {} enables, largest force {:.3} N, command held at the end [{:.4}, {:.4}, {:.4}] N",
         report.ticks,
         report.published,
         report.commands,
         report.refused,
+        report.position_commands,
+        report.position_refused,
         report.enables,
         report.max_force_n,
         f.x,
         f.y,
         f.z
     );
+    if let Some(p) = report.held_target {
+        println!(
+            "crtk-sim: servo_cp set-point held at the end [{:.5}, {:.5}, {:.5}] m",
+            p.x, p.y, p.z
+        );
+    }
     Ok(())
 }

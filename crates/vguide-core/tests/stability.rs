@@ -153,3 +153,109 @@ proptest! {
         prop_assert!((got - want).abs() < 1e-6 * want.max(1.0), "{got} vs {want}");
     }
 }
+
+mod teleop {
+    use vguide_core::stability::SampledDevice;
+    use vguide_core::stability::teleop::{ReflectionLoop, SlaveLoop};
+
+    fn spring(k: f64, b_s: f64, arm_damping: f64) -> SlaveLoop {
+        SlaveLoop {
+            arm: SampledDevice {
+                mass_kg: 0.2,
+                damping_n_s_per_m: arm_damping,
+                period_s: 1e-3,
+                delay_ticks: 0,
+            },
+            stiffness: k,
+            damping: b_s,
+        }
+    }
+
+    /// The same loop by hand: on `(v, e)`, `e = x_sd − x`, the force `K e − B v` held over
+    /// the tick on a mass–damper, whose exact solution is `v⁺ = r v + s f`,
+    /// `Δx = p v + q f`; the larger root of the 2×2 map's characteristic polynomial.
+    fn by_hand(k: f64, b_s: f64, b: f64) -> f64 {
+        let (m, t) = (0.2_f64, 1e-3_f64);
+        let (r, s, p, q) = if b == 0.0 {
+            (1.0, t / m, t, t * t / (2.0 * m))
+        } else {
+            let d = (-b * t / m).exp();
+            let reach = (1.0 - d) * m / b;
+            (d, (1.0 - d) / b, reach, (t - reach) / b)
+        };
+        // v⁺ = (r − s B) v + s K e;  e⁺ = e − (p − q B) v − q K e.
+        let (a11, a12, a21, a22) = (r - s * b_s, s * k, -(p - q * b_s), 1.0 - q * k);
+        let (tr, det) = (a11 + a22, a11 * a22 - a12 * a21);
+        let disc = tr * tr / 4.0 - det;
+        if disc < 0.0 {
+            det.sqrt()
+        } else {
+            (tr / 2.0).abs() + disc.sqrt()
+        }
+    }
+
+    #[test]
+    fn the_second_spring_on_the_arm_matches_the_2x2_map_worked_by_hand() {
+        for (k, b_s, b) in [
+            (500.0, 5.0, 2.0),
+            (5e4, 0.0, 0.0),
+            (2e5, 5.0, 2.0),
+            (1e6, 50.0, 2.0),
+            (3e6, 5.0, 0.0),
+        ] {
+            let got = spring(k, b_s, b).radius();
+            let want = by_hand(k, b_s, b);
+            assert!(
+                (got - want).abs() < 1e-7,
+                "K {k}, B {b_s}, b {b}: {got} vs {want}"
+            );
+        }
+        // Undamped, the held spring feeds energy in at any stiffness (det = 1 + K T²/2m).
+        assert!(!spring(5e4, 0.0, 0.0).is_stable());
+        assert!(spring(500.0, 5.0, 2.0).is_stable());
+        // The limit found is where the radius crosses 1.
+        let limit = spring(1e7, 5.0, 2.0).stiffness_limit(1e7).unwrap();
+        assert!(by_hand(limit * 0.999, 5.0, 2.0) < 1.0);
+        assert!(by_hand(limit * 1.001, 5.0, 2.0) > 1.0);
+    }
+
+    /// `ẋ = −g x(t − τ)` stepped finely: whether it has grown after 40 delays.
+    fn delayed_loop_grows(g: f64, tau: f64) -> bool {
+        let h = tau / 200.0;
+        let mut x = vec![1.0; 201];
+        for _ in 0..(40 * 200) {
+            let next = x[x.len() - 1] - h * g * x[x.len() - 201];
+            x.push(next);
+        }
+        let tail = &x[x.len() - 400..];
+        tail.iter().fold(0.0_f64, |a, v| a.max(v.abs())) > 1.0
+    }
+
+    #[test]
+    fn the_reflection_margin_is_one_at_the_delayed_loops_limit() {
+        let at = |force_scale: f64| ReflectionLoop {
+            spring: 500.0,
+            wall: 5000.0,
+            scale: 1.0,
+            force_scale,
+            admittance: 0.8,
+            delay_s: 0.105,
+        };
+        // Springs in series, times the two scales.
+        let k = 500.0 * 5000.0 / 5500.0;
+        assert!((at(0.5).reflected_stiffness() - 0.5 * k).abs() < 1e-9);
+        let limit = at(1.0).force_scale_limit();
+        assert!((at(limit).margin() - 1.0).abs() < 1e-12);
+        // The margin's limit is the delay equation's: decay at 0.9 of it, growth at 1.1.
+        for (share, grows) in [(0.9, false), (1.1, true)] {
+            let g = 0.8 * at(share * limit).reflected_stiffness();
+            assert_eq!(
+                delayed_loop_grows(g, 0.105),
+                grows,
+                "at {share} of the limit"
+            );
+        }
+        assert_eq!(at(0.0).force_scale_limit() * 0.0, 0.0);
+        assert!(at(1.0).margin() > 0.0);
+    }
+}

@@ -26,6 +26,7 @@ use crate::config::CrtkConfig;
 use crate::error::CrtkError;
 use crate::link::{DeviceState, LinkStats};
 use crate::link_thread::{COMMAND_QUEUE, Link, NEVER, STATES, Shared};
+use vguide_device::slave::ArmCommand;
 
 pub use crate::link_thread::SILENCE;
 
@@ -43,7 +44,7 @@ impl CrtkDevice {
     /// it reports that it is, and starts the link thread. Nothing but a zero wrench is
     /// commanded.
     pub fn connect(config: &CrtkConfig) -> Result<Self, CrtkError> {
-        let mut link = Link::open(config)?;
+        let mut link = Link::open(config, ArmCommand::Force)?;
         link.wait_until_enabled()?;
         let shared = link.shared.clone();
         let (tx, rx) = std::sync::mpsc::sync_channel(COMMAND_QUEUE);

@@ -35,6 +35,14 @@ pub enum CrtkError {
         /// `is_homed`.
         homed: bool,
     },
+    /// A slave arm starts outside its limits: nothing is commanded.
+    #[error("crtk: the slave at {namespace} starts outside its limits: {why}")]
+    SlaveLimit {
+        /// The namespace.
+        namespace: String,
+        /// The limit it breaks.
+        why: String,
+    },
     /// A `servo_cf` write was refused (the reliable queue is full).
     #[error("crtk: writing servo_cf failed: {0}")]
     Write(String),
@@ -59,6 +67,7 @@ impl DeviceError for CrtkError {
                 "ENABLED" => "crtk: operating_state ENABLED but not homed",
                 _ => "crtk: operating_state unknown",
             },
+            Self::SlaveLimit { .. } => "crtk: slave outside its limits",
             Self::Write(_) => "crtk: servo_cf write failed",
         }
     }

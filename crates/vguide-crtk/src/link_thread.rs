@@ -1,8 +1,12 @@
-//! The link thread: it owns the ROS 2 node of a [`CrtkDevice`](crate::CrtkDevice), takes
-//! every sample as it arrives and leaves the newest in lock-free cells ([`Shared`]), and
-//! publishes each force the servo loop hands it over a bounded channel. It also sends a
-//! zero wrench of its own when the loop falls silent holding a force, and a last one when
-//! the device is dropped.
+//! The link thread: it owns the ROS 2 node of a [`CrtkDevice`](crate::CrtkDevice) or a
+//! [`CrtkSlave`](crate::slave::CrtkSlave), takes every sample as it arrives and leaves the
+//! newest in lock-free cells ([`Shared`]), and publishes each command the servo loop hands
+//! it over a bounded channel: a force on `servo_cf`, or a position on `servo_cp`.
+//!
+//! What it sends on its own differs by command. A force: a zero wrench when the loop falls
+//! silent holding a force, and a last one when the device is dropped. A position: a last
+//! `servo_cp` at the arm's newest measured position when dropped (hold where it is, never
+//! a jump), and nothing on silence, for a position-controlled arm holds its last set-point.
 
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
@@ -13,13 +17,14 @@ use ros2_client::{Publisher, Subscription};
 use vguide_core::path::{Point, Vector};
 use vguide_device::clock::{Clock, MonotonicClock};
 use vguide_device::probe::VectorCell;
+use vguide_device::slave::ArmCommand;
 
 use crate::config::CrtkConfig;
 use crate::error::CrtkError;
 use crate::link::{self, DeviceState, LinkStats, SentStamps};
 use crate::msg::{
-    Header, OperatingState, PoseStamped, RosMessage, StringStamped, Time, TwistStamped, Wrench,
-    WrenchStamped,
+    Header, OperatingState, Pose, PoseStamped, RosMessage, StringStamped, Time, TwistStamped,
+    Wrench, WrenchStamped,
 };
 use crate::node::RosNode;
 
@@ -102,6 +107,12 @@ impl Shared {
     }
 }
 
+/// The command publisher.
+pub(crate) enum Servo {
+    Force(Publisher<WrenchStamped>),
+    Position(Publisher<PoseStamped>),
+}
+
 /// The DDS side: the node and its topics, owned by the link thread once connected.
 pub(crate) struct Link {
     pub(crate) node: RosNode,
@@ -109,7 +120,7 @@ pub(crate) struct Link {
     pub(crate) measured_cv: Subscription<TwistStamped>,
     pub(crate) operating_state: Subscription<OperatingState>,
     pub(crate) setpoint_cf: Subscription<WrenchStamped>,
-    pub(crate) servo_cf: Publisher<WrenchStamped>,
+    pub(crate) servo: Servo,
     pub(crate) state_command: Publisher<StringStamped>,
     pub(crate) clock: MonotonicClock,
     pub(crate) frame_id: String,
@@ -139,15 +150,19 @@ fn drain<M: RosMessage>(
 }
 
 impl Link {
-    pub(crate) fn open(config: &CrtkConfig) -> Result<Self, CrtkError> {
+    pub(crate) fn open(config: &CrtkConfig, command: ArmCommand) -> Result<Self, CrtkError> {
         let mut node = RosNode::open(config, "vguide")?;
         let ns = config.namespace();
+        let servo = match command {
+            ArmCommand::Force => Servo::Force(node.writer("servo_cf")?),
+            ArmCommand::Position => Servo::Position(node.writer("servo_cp")?),
+        };
         Ok(Self {
             measured_cp: node.reader("measured_cp")?,
             measured_cv: node.reader("measured_cv")?,
             operating_state: node.reader("operating_state")?,
             setpoint_cf: node.reader("setpoint_cf")?,
-            servo_cf: node.writer("servo_cf")?,
+            servo,
             state_command: node.writer("state_command")?,
             node,
             clock: MonotonicClock::default(),
@@ -230,23 +245,52 @@ impl Link {
         });
     }
 
-    pub(crate) fn publish_force(&mut self, force_n: Vector) {
+    /// Publishes a command: a force (N) on `servo_cf` or a position (m) on `servo_cp`.
+    pub(crate) fn publish(&mut self, value: Vector) {
         let stamp = Time::now();
         self.sent.push(stamp, self.clock.now());
-        let msg = WrenchStamped {
-            header: Header {
-                stamp,
-                frame_id: self.frame_id.clone(),
-            },
-            wrench: Wrench {
-                force: force_n.into(),
-                torque: Default::default(),
-            },
+        let header = Header {
+            stamp,
+            frame_id: self.frame_id.clone(),
         };
-        let ok = self.servo_cf.publish(msg).is_ok();
+        let ok = match &self.servo {
+            Servo::Force(w) => w
+                .publish(WrenchStamped {
+                    header,
+                    wrench: Wrench {
+                        force: value.into(),
+                        torque: Default::default(),
+                    },
+                })
+                .is_ok(),
+            Servo::Position(w) => w
+                .publish(PoseStamped {
+                    header,
+                    pose: Pose {
+                        position: value.into(),
+                        ..Pose::default()
+                    },
+                })
+                .is_ok(),
+        };
         let mut stats = self.shared.stats();
         stats.commands += 1;
         stats.write_failures += u64::from(!ok);
+    }
+
+    /// The command that leaves the device safe: a zero wrench, or a hold at the newest
+    /// measured position (none before the first).
+    pub(crate) fn safe_command(&self) -> Option<Vector> {
+        match self.servo {
+            Servo::Force(_) => Some(Vector::zeros()),
+            Servo::Position(_) => self.shared.position().map(|(p, _)| p.coords),
+        }
+    }
+
+    fn publish_safe(&mut self) {
+        if let Some(v) = self.safe_command() {
+            self.publish(v);
+        }
     }
 
     pub(crate) fn send_state_command(&mut self, command: &str) {
@@ -311,34 +355,35 @@ impl Link {
                 "{ns} did not become ENABLED{homed} after state_command enable (it reports {state})"
             )));
         }
-        self.publish_force(Vector::zeros());
+        self.publish_safe();
         Ok(())
     }
 
-    /// The link thread: publishes each force handed over, polls the topics between, and
-    /// ends with a zero wrench when the device is dropped.
+    /// The link thread: publishes each command handed over, polls the topics between, and
+    /// ends with the safe command when the device is dropped.
     pub(crate) fn run(mut self, commands: Receiver<Vector>) {
         let mut last_command = self.clock.now();
-        // Nothing to do about silence while the last force sent was zero.
+        // Silence matters only while a non-zero force is held.
         let mut silenced = true;
+        let forces = matches!(self.servo, Servo::Force(_));
         loop {
             match commands.recv_timeout(POLL) {
-                Ok(force) => {
-                    self.publish_force(force);
+                Ok(value) => {
+                    self.publish(value);
                     last_command = self.clock.now();
-                    silenced = force == Vector::zeros();
+                    silenced = !forces || value == Vector::zeros();
                 }
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,
             }
             if !silenced && self.clock.now().saturating_sub(last_command) > SILENCE {
-                self.publish_force(Vector::zeros());
+                self.publish(Vector::zeros());
                 self.shared.stats().silences += 1;
                 silenced = true;
             }
             self.poll();
         }
-        self.publish_force(Vector::zeros());
+        self.publish_safe();
         std::thread::sleep(FLUSH);
     }
 }

@@ -5,6 +5,11 @@
 //! takes `state_command` (`enable`, `disable`, `home`, `pause`, `resume`). `vguide
 //! crtk-sim` serves the simulated device this way.
 //!
+//! It also takes `servo_cp`, as a position-controlled arm (a dVRK PSM) does: the newest
+//! set-point is held and followed by a PD law of the served device's own,
+//! `f = k (x_cp − x) − b v`, with the state read on the tick before. The newest command
+//! decides the mode: a `servo_cf` after a `servo_cp` goes back to holding a force.
+//!
 //! The device is made by a factory on each `enable`, so a simulated hand starts its script
 //! when guidance starts.
 
@@ -36,6 +41,10 @@ pub struct PeerOptions {
     pub frame_id: String,
     /// `operating_state` is republished at this interval as well as on every change.
     pub state_interval: Duration,
+    /// The PD law that follows `servo_cp`: stiffness, N/m.
+    pub position_stiffness: f64,
+    /// Its damping, N·s/m.
+    pub position_damping: f64,
 }
 
 impl Default for PeerOptions {
@@ -46,6 +55,9 @@ impl Default for PeerOptions {
             duration: None,
             frame_id: "base".into(),
             state_interval: Duration::from_millis(100),
+            // Critically damped on the simulated device's 0.06 kg: 58 rad/s.
+            position_stiffness: 200.0,
+            position_damping: 7.0,
         }
     }
 }
@@ -61,10 +73,17 @@ pub struct PeerReport {
     pub commands: u64,
     /// `servo_cf` messages refused (non-finite).
     pub refused: u64,
+    /// `servo_cp` messages received.
+    pub position_commands: u64,
+    /// `servo_cp` messages refused (non-finite).
+    pub position_refused: u64,
     /// Largest force applied, N.
     pub max_force_n: f64,
     /// The command held when serving ended, N: zero when the client ended cleanly.
     pub held_force_n: Vector,
+    /// The `servo_cp` set-point followed when serving ended, m, if the newest command was
+    /// one: where the client left the arm to hold.
+    pub held_target: Option<Point>,
     /// Times the device was enabled.
     pub enables: u64,
 }
@@ -99,6 +118,11 @@ struct Served<D, F> {
     rest: Point,
     mode: Mode,
     held: Vector,
+    /// The `servo_cp` set-point followed, if the newest command was one.
+    target: Option<Point>,
+    /// The state read on the last tick.
+    last: (Point, Vector),
+    gains: (f64, f64),
     report: PeerReport,
     state_changed: bool,
 }
@@ -109,6 +133,10 @@ impl<D: HapticDevice, F: FnMut() -> D> Served<D, F> {
             ("enable", Mode::Disabled) => {
                 let mut d = (self.make)();
                 if d.enable().is_ok() {
+                    // A fresh device: nothing held, nothing to follow yet.
+                    let at = d.read().map_or(self.rest, |s| s.position);
+                    self.last = (at, Vector::zeros());
+                    (self.held, self.target) = (Vector::zeros(), None);
                     self.device = Some(d);
                     self.mode = Mode::Enabled;
                     self.report.enables += 1;
@@ -136,17 +164,35 @@ impl<D: HapticDevice, F: FnMut() -> D> Served<D, F> {
         }
         self.report.commands += 1;
         self.held = force;
+        self.target = None;
+    }
+
+    fn follow(&mut self, target: Point) {
+        if !target.iter().all(|c| c.is_finite()) {
+            self.report.position_refused += 1;
+            return;
+        }
+        self.report.position_commands += 1;
+        self.target = Some(target);
+    }
+
+    /// The force to apply while enabled: the held one, or the PD law toward the set-point.
+    fn force(&self) -> Vector {
+        let (x, v) = self.last;
+        let (k, b) = self.gains;
+        self.target
+            .map_or(self.held, |target| (target - x) * k - v * b)
     }
 
     /// Reads the device (stepping a simulated one), with the held force applied while
     /// enabled.
     fn step(&mut self) -> (Point, Vector) {
         let force = if self.mode == Mode::Enabled {
-            self.held
+            self.force()
         } else {
             Vector::zeros()
         };
-        match self.device.as_mut() {
+        self.last = match self.device.as_mut() {
             Some(d) => {
                 let _ = d.command_force(force);
                 self.report.max_force_n = self.report.max_force_n.max(force.norm());
@@ -156,7 +202,8 @@ impl<D: HapticDevice, F: FnMut() -> D> Served<D, F> {
                 }
             }
             None => (self.rest, Vector::zeros()),
-        }
+        };
+        self.last
     }
 }
 
@@ -186,6 +233,7 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
     let mut node = RosNode::open(config, "vguide_crtk_sim")?;
     let topics = open_topics(&mut node)?;
     let servo_cf = node.reader::<WrenchStamped>("servo_cf")?;
+    let servo_cp = node.reader::<PoseStamped>("servo_cp")?;
     let state_command = node.reader::<crate::msg::StringStamped>("state_command")?;
     let mut make = make;
     let rest = make().read().map_or(Point::origin(), |s| s.position);
@@ -195,6 +243,9 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
         rest,
         mode: Mode::Disabled,
         held: Vector::zeros(),
+        target: None,
+        last: (rest, Vector::zeros()),
+        gains: (options.position_stiffness, options.position_damping),
         report: PeerReport::default(),
         state_changed: true,
     };
@@ -215,6 +266,9 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
             if served.mode == Mode::Enabled {
                 let _ = topics.setpoint.publish(m);
             }
+        }
+        while let Ok(Some((m, _))) = servo_cp.take() {
+            served.follow(m.pose.position.to_point());
         }
         let (p, v) = served.step();
         if served.report.ticks % every == 0 {
@@ -249,5 +303,6 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
     publish_state(&topics, Mode::Disabled, frame);
     std::thread::sleep(Duration::from_millis(30));
     served.report.held_force_n = served.held;
+    served.report.held_target = served.target;
     Ok(served.report)
 }

@@ -57,6 +57,25 @@ pub enum SlaveFault {
     Link,
 }
 
+/// How a real arm is commanded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArmCommand {
+    /// A force, N (CRTK `servo_cf`): the second spring is closed by vguide.
+    Force,
+    /// A position, m (CRTK `servo_cp`): the arm's own controller follows the set-point.
+    Position,
+}
+
+impl ArmCommand {
+    /// The CRTK command's topic.
+    pub fn topic(self) -> &'static str {
+        match self {
+            Self::Force => "servo_cf",
+            Self::Position => "servo_cp",
+        }
+    }
+}
+
 /// A slave driven once per servo tick.
 pub trait SlaveLink: Send {
     /// The force the slave's environment reflects onto the proxy, from the last tick, N.
@@ -69,4 +88,135 @@ pub trait SlaveLink: Send {
     /// Stop driving the slave: zero force from now on (faults, and every end of a
     /// session); a position-controlled arm is told to hold where it is.
     fn release(&mut self);
+}
+
+/// A slave's limits, checked once by [`SlaveLimits::new`]: where it and its set-point may
+/// be, how fast they may move, how old its newest measured position may be, and the force
+/// a spring closed by vguide may command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlaveLimits {
+    workspace: crate::device::Workspace,
+    max_speed_m_per_s: f64,
+    watchdog_ms: f64,
+    max_force_n: f64,
+}
+
+/// A slave limit out of its range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{name} = {value} is out of range: {range}")]
+pub struct SlaveLimitError {
+    /// The limit's name.
+    pub name: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What is allowed.
+    pub range: &'static str,
+}
+
+impl SlaveLimits {
+    /// Checks every limit: a workspace of finite corners with `min < max` on each axis, a
+    /// speed limit of 1e-3 to 10 m/s, a watchdog of 1 to 1000 ms, a force limit of 0 to
+    /// 100 N.
+    pub fn new(
+        workspace: crate::device::Workspace,
+        max_speed_m_per_s: f64,
+        watchdog_ms: f64,
+        max_force_n: f64,
+    ) -> Result<Self, SlaveLimitError> {
+        let out = |name, value: String, range| SlaveLimitError { name, value, range };
+        for axis in 0..3 {
+            let (lo, hi) = (workspace.min[axis], workspace.max[axis]);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(out(
+                    "workspace",
+                    format!("[{lo}, {hi}] m on axis {axis}"),
+                    "finite corners with min < max on every axis",
+                ));
+            }
+        }
+        let within = |name, v: f64, lo: f64, hi: f64, range| {
+            if (lo..=hi).contains(&v) {
+                Ok(v)
+            } else {
+                Err(out(name, v.to_string(), range))
+            }
+        };
+        Ok(Self {
+            workspace,
+            max_speed_m_per_s: within(
+                "max_speed",
+                max_speed_m_per_s,
+                1e-3,
+                10.0,
+                "1e-3 to 10 m/s",
+            )?,
+            watchdog_ms: within("watchdog_ms", watchdog_ms, 1.0, 1000.0, "1 to 1000 ms")?,
+            max_force_n: within("max_force", max_force_n, 0.0, 100.0, "0 to 100 N")?,
+        })
+    }
+
+    /// The force a spring closed by vguide may command, N.
+    pub fn max_force_n(&self) -> f64 {
+        self.max_force_n
+    }
+
+    /// The workspace.
+    pub fn workspace(&self) -> &crate::device::Workspace {
+        &self.workspace
+    }
+
+    /// The first limit the arm's measured state breaks: its sample's age, its position,
+    /// its speed (in that order), if any.
+    pub fn check_measured(&self, x: &Point, v: &Vector, age_ms: f64) -> Option<SlaveFault> {
+        if age_ms.is_nan() || age_ms > self.watchdog_ms {
+            return Some(SlaveFault::Watchdog {
+                age_ms,
+                limit_ms: self.watchdog_ms,
+            });
+        }
+        self.check_motion("measured_cp", x, "measured_cv", v)
+    }
+
+    /// The first limit the set-point breaks: its position, then its speed.
+    pub fn check_setpoint(&self, x: &Point, v: &Vector) -> Option<SlaveFault> {
+        self.check_motion("set-point", x, "set-point", v)
+    }
+
+    fn check_motion(
+        &self,
+        at: &'static str,
+        x: &Point,
+        moving: &'static str,
+        v: &Vector,
+    ) -> Option<SlaveFault> {
+        let w = &self.workspace;
+        let outside = (0..3).find(|&a| !(w.min[a]..=w.max[a]).contains(&x[a]));
+        if let Some(axis) = outside {
+            return Some(SlaveFault::Workspace {
+                what: at,
+                axis,
+                position_mm: x[axis] * 1e3,
+                min_mm: w.min[axis] * 1e3,
+                max_mm: w.max[axis] * 1e3,
+            });
+        }
+        let speed = v.norm();
+        (speed.is_nan() || speed > self.max_speed_m_per_s).then_some(SlaveFault::Velocity {
+            what: moving,
+            speed,
+            limit: self.max_speed_m_per_s,
+        })
+    }
+
+    /// `f` saturated at the force limit, its direction kept; zero when not finite.
+    pub fn saturate(&self, f: &Vector) -> Vector {
+        let n = f.norm();
+        if !n.is_finite() {
+            Vector::zeros()
+        } else if n > self.max_force_n {
+            f * (self.max_force_n / n)
+        } else {
+            *f
+        }
+    }
 }

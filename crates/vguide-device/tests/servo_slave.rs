@@ -6,8 +6,8 @@ use std::sync::{Arc, Mutex};
 use vguide_core::prelude::*;
 use vguide_device::clock::FakeClock;
 use vguide_device::record::SlaveRecord;
-use vguide_device::servo::{LoopConfig, ServoLoop};
 use vguide_device::servo::LogEvent;
+use vguide_device::servo::{LoopConfig, ServoLoop};
 use vguide_device::slave::{SlaveFault, SlaveLink};
 use vguide_device::supervisor::SafetyFault;
 use vguide_device::supervisor::{SafetyConfig, Supervisor};
@@ -172,5 +172,9 @@ fn a_slave_fault_latches_as_the_sessions_and_zeroes_the_master() {
     let pushed = forces[..1500].iter().map(|f| f.norm()).fold(0.0, f64::max);
     assert!(pushed > 0.05, "the master was asked for force: {pushed} N");
     assert_eq!(forces[1500], Vector::zeros());
-    assert_eq!(seen.released_at, Some(1500), "released before its next step");
+    assert_eq!(
+        seen.released_at,
+        Some(1500),
+        "released before its next step"
+    );
 }

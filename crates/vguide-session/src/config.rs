@@ -140,6 +140,9 @@ pub struct SessionConfig {
     pub crtk: CrtkConfig,
     /// Publish the session's state on ROS 2 under this configuration's namespace.
     pub ros_state: Option<CrtkConfig>,
+    /// Where a CRTK slave (`[slave] kind = "crtk"`) is: its namespace and domain, the rest
+    /// as `[crtk]`.
+    pub slave_crtk: Option<CrtkConfig>,
     /// End the session once the tracked arclength reaches this, m.
     pub end_at_s: Option<f64>,
     /// `[device] gravity_compensation`, checked: added to the controller's force before
@@ -325,12 +328,22 @@ impl SessionOptions {
         }
         // A simulated session needs every table; a real device only the controller's. The
         // loop's stability is checked below at the session's period, not at sim.dt.
+        // The slave is checked on its own, at the session's period: a CRTK slave is
+        // not something a simulation can build.
         scenario.unchecked = true;
+        let slave = scenario.slave.take();
         let built = match self.backend {
             BackendKind::Sim => scenario.build().map(drop),
             _ => scenario.build_controller().map(drop),
         };
+        scenario.slave = slave;
         scenario.unchecked = self.unchecked;
+        let built = built.and_then(|()| {
+            scenario
+                .slave
+                .as_ref()
+                .map_or(Ok(()), |t| t.check(1.0 / self.rate_hz))
+        });
         let in_scenario = |source| SessionError::Scenario {
             origin: origin.clone(),
             source,
@@ -370,6 +383,15 @@ impl SessionOptions {
                     source,
                 })?;
         let (crtk, ros_state) = self.crtk(&scenario, &origin)?;
+        let slave_crtk = match &scenario.slave {
+            Some(t) if t.kind == "crtk" => Some(crtk_config(
+                &scenario.crtk,
+                Some(&t.namespace),
+                t.domain_id.or(self.crtk_domain),
+                &format!("{origin}: [slave]"),
+            )?),
+            _ => None,
+        };
         let mut warnings = scenario.notes.clone();
         warnings.extend(stability);
         let period = 1.0 / self.rate_hz;
@@ -398,6 +420,7 @@ impl SessionOptions {
             unsafe_limits: self.unsafe_limits,
             crtk,
             ros_state,
+            slave_crtk,
         })
     }
 }

@@ -120,14 +120,15 @@ pub(crate) fn open_crtk(config: &SessionConfig) -> Result<Parts<CrtkDevice>, Ses
     })
 }
 
+/// The simulated world of a session: its slave is left out, for [`open_slave`] builds it
+/// at the session's period (and a CRTK slave is no part of a simulation).
 pub(crate) fn build(config: &SessionConfig) -> Result<vguide_sim::Scenario, SessionError> {
-    config
-        .scenario
-        .build()
-        .map_err(|source| SessionError::Scenario {
-            origin: config.origin.clone(),
-            source,
-        })
+    let mut scenario = config.scenario.clone();
+    scenario.slave = None;
+    scenario.build().map_err(|source| SessionError::Scenario {
+        origin: config.origin.clone(),
+        source,
+    })
 }
 
 /// The controller alone, for a real device: no simulated device is built.
@@ -141,4 +142,26 @@ pub(crate) fn build_controller(
             origin: config.origin.clone(),
             source,
         })
+}
+
+/// The slave of `[slave]`, if any, for the session's period: the simulated arm, or a
+/// CRTK arm connected now (its limits checked against where it is).
+pub(crate) fn open_slave(
+    config: &SessionConfig,
+) -> Result<Option<Box<dyn vguide_device::slave::SlaveLink>>, SessionError> {
+    let Some(table) = &config.scenario.slave else {
+        return Ok(None);
+    };
+    let dt = 1.0 / config.rate_hz;
+    let in_scenario = |source| SessionError::Scenario {
+        origin: config.origin.clone(),
+        source,
+    };
+    let Some(crtk) = &config.slave_crtk else {
+        return Ok(Some(Box::new(table.build(dt).map_err(in_scenario)?)));
+    };
+    let spec = table.crtk(dt).map_err(in_scenario)?;
+    let slave =
+        vguide_crtk::slave::CrtkSlave::connect(crtk, spec.coupling, spec.command, spec.limits)?;
+    Ok(Some(Box::new(slave)))
 }

@@ -150,6 +150,8 @@ fn launch<D: SessionDevice>(
     parts: Parts<D>,
     config: SessionConfig,
 ) -> Result<SessionHandle, SessionError> {
+    // Connected before the log is opened: a slave that is not there leaves no file.
+    let slave = crate::open::open_slave(&config)?;
     let caps = parts.device.capabilities();
     let mut supervisor = Supervisor::new(config.safety, config.rate_hz, caps.nominal_max_force_n)
         .map_err(|source| SessionError::Safety {
@@ -207,15 +209,8 @@ fn launch<D: SessionDevice>(
     if let Some(cell) = parts.hand_force {
         servo = servo.with_hand_force(cell);
     }
-    if let Some(table) = &config.scenario.slave {
-        // Validated with the scenario; built here for the session's period.
-        let slave = table
-            .build(1.0 / config.rate_hz)
-            .map_err(|source| SessionError::Scenario {
-                origin: config.origin.clone(),
-                source,
-            })?;
-        servo = servo.with_slave(Box::new(slave));
+    if let Some(slave) = slave {
+        servo = servo.with_slave(slave);
     }
     let (realtime, rate) = (config.realtime, config.rate_hz);
     let thread = std::thread::Builder::new()

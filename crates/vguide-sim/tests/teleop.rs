@@ -6,6 +6,8 @@
 use std::path::Path as FsPath;
 
 use vguide_core::path::Vector;
+use vguide_core::stability::SampledDevice;
+use vguide_core::stability::teleop::SlaveLoop;
 use vguide_sim::input::HandInput;
 use vguide_sim::runner::Record;
 use vguide_sim::{Scenario, ScenarioConfig};
@@ -189,4 +191,117 @@ fn a_wall_is_felt_at_force_scale_times_the_contact_force_without_oscillation() {
         .map(|r| r.e_obs)
         .fold(f64::INFINITY, f64::min);
     assert!(e_min >= -1e-6, "energy at the port {e_min} J");
+}
+
+/// The test scenario with `fixture` and `[slave]` as given, no hand (a test sets one),
+/// and `unchecked` as given.
+fn config(fixture: &str, slave: &str, duration: f64, unchecked: bool) -> ScenarioConfig {
+    let text = format!(
+        "[sim]\ndt = 0.001\nduration = {duration}\nsubsteps = 4\n[device]\nmass = 0.06\ndamping = 0.35\n\
+         [coupling]\nstiffness = 200.0\nadmittance = 1.0\n[path]\nkind = \"line\"\nstart = [0.0, 0.0, 0.0]\n\
+         end = [0.2, 0.0, 0.0]\n[speed]\nkind = \"constant\"\nvalue = 0.05\n[fixture]\n{fixture}\n\
+         [input]\nkind = \"none\"\n[slave]\n{slave}\n"
+    );
+    let mut c =
+        ScenarioConfig::from_toml_str(&text, FsPath::new("test"), FsPath::new(".")).unwrap();
+    c.unchecked = unchecked;
+    c
+}
+
+#[test]
+fn the_reflection_warning_is_given_exactly_where_the_filtered_wall_oscillates() {
+    // The wall of the test above, behind a 4 Hz tremor filter: its 104 ms lag sits in the
+    // force loop. The check's estimate puts the limit at force_scale 0.044; the hand
+    // pushes with force_scale × 1 N so that a settled contact is 1 N either way.
+    for (force_scale, oscillates) in [(0.035, false), (0.06, true)] {
+        let slave = format!(
+            "scale = 1.0\nforce_scale = {force_scale}\ntremor_filter_hz = 4.0\n\
+             wall_point = [0.0, 0.0, -0.005]\nwall_normal = [0.0, 0.0, 1.0]\n\
+             wall_stiffness = 5000.0\nwall_damping = 5.0"
+        );
+        let mut s = config("kind = \"free\"", &slave, 12.0, false)
+            .build()
+            .unwrap();
+        let warned = s
+            .warnings
+            .iter()
+            .any(|w| w.contains("reflected force may oscillate"));
+        s.input = HandInput::Table {
+            t: vec![0.0, 12.0],
+            f: vec![Vector::z() * -force_scale; 2],
+        };
+        let records = s.run_to_vec();
+        let end = records.iter().filter(|r| r.t >= 9.0).map(|r| r.slave.fs.z);
+        let (lo, hi) = end.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), f| {
+            (lo.min(f), hi.max(f))
+        });
+        let swing = hi - lo;
+        assert_eq!(
+            swing > 0.1,
+            oscillates,
+            "force_scale {force_scale}: contact force {lo}..{hi} N over the last 3 s"
+        );
+        assert_eq!(
+            warned, oscillates,
+            "force_scale {force_scale}: {:?}",
+            s.warnings
+        );
+    }
+}
+
+#[test]
+fn an_unstable_second_spring_is_refused_with_its_limit_and_diverges_when_run() {
+    // The default spring's damping (5 N·s/m) on the default arm (0.2 kg, 2 N·s/m): the
+    // check's limit on the stiffness at 1 kHz, from the core's one-tick map.
+    let arm = SlaveLoop {
+        arm: SampledDevice {
+            mass_kg: 0.2,
+            damping_n_s_per_m: 2.0,
+            period_s: 1e-3,
+            delay_ticks: 0,
+        },
+        stiffness: 1e6,
+        damping: 5.0,
+    };
+    let limit = arm.stiffness_limit(1e6).expect("a limit below 1e6 N/m");
+    let slave = |k: f64| format!("stiffness = {k}\nscale = 1.0");
+    let e = config("kind = \"free\"", &slave(1.2 * limit), 1.0, false)
+        .build()
+        .map(drop)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("slave's sampled loop is unstable")
+            && e.contains(&format!("lower slave.stiffness below {limit:.1} N/m")),
+        "{e}"
+    );
+    assert!(
+        config("kind = \"free\"", &slave(0.8 * limit), 1.0, false)
+            .build()
+            .is_ok()
+    );
+    // Run (the simulated arm in four sub-steps a tick), each side does what the check
+    // says: a push on the master, then the arm's distance from its set-point.
+    let mut ends = Vec::new();
+    for k in [0.8 * limit, 1.2 * limit] {
+        let mut s = config("kind = \"free\"", &slave(k), 1.0, true)
+            .build()
+            .unwrap();
+        s.input = HandInput::Table {
+            t: vec![0.0, 1.0],
+            f: vec![Vector::x() * 0.2; 2],
+        };
+        let records = s.run_to_vec();
+        let lag = |r: &Record| (r.slave.xs - r.slave.xsd).norm();
+        let worst = |from: usize| {
+            records[from..from + 100]
+                .iter()
+                .map(lag)
+                .fold(0.0, f64::max)
+        };
+        ends.push(worst(900) / worst(0));
+    }
+    // Growth of the arm's largest distance from its set-point, last 0.1 s over first.
+    assert!(ends[0] < 1.0, "dies out below the limit: x{}", ends[0]);
+    assert!(ends[1] > 3.0, "grows above it: x{}", ends[1]);
 }

@@ -19,6 +19,8 @@
 //! spectral radius is then below 1 exactly when small motions die out, 1 for a free mass
 //! that keeps its speed, and above 1 when the loop feeds energy in.
 
+pub mod teleop;
+
 use nalgebra::Matrix4;
 
 use crate::fixture::{Coupling, Fixture};
