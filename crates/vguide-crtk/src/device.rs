@@ -47,14 +47,7 @@ impl CrtkDevice {
         let mut link = Link::open(config, ArmCommand::Force)?;
         link.wait_until_enabled()?;
         let shared = link.shared.clone();
-        let (tx, rx) = std::sync::mpsc::sync_channel(COMMAND_QUEUE);
-        let thread = std::thread::Builder::new()
-            .name("vguide-crtk-link".into())
-            .spawn(move || link.run(rx))
-            .map_err(|e| CrtkError::Dds {
-                what: "starting the link thread".into(),
-                detail: e.to_string(),
-            })?;
+        let (tx, thread) = link.spawn("vguide-crtk-link")?;
         Ok(Self {
             config: config.clone(),
             shared,

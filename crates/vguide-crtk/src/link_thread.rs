@@ -359,6 +359,29 @@ impl Link {
         Ok(())
     }
 
+    /// Starts the link thread under `name`: the sender for the servo loop's commands
+    /// (bounded at [`COMMAND_QUEUE`]) and the thread's handle.
+    pub(crate) fn spawn(
+        self,
+        name: &str,
+    ) -> Result<
+        (
+            std::sync::mpsc::SyncSender<Vector>,
+            std::thread::JoinHandle<()>,
+        ),
+        CrtkError,
+    > {
+        let (tx, rx) = std::sync::mpsc::sync_channel(COMMAND_QUEUE);
+        let thread = std::thread::Builder::new()
+            .name(name.into())
+            .spawn(move || self.run(rx))
+            .map_err(|e| CrtkError::Dds {
+                what: format!("starting the link thread {name}"),
+                detail: e.to_string(),
+            })?;
+        Ok((tx, thread))
+    }
+
     /// The link thread: publishes each command handed over, polls the topics between, and
     /// ends with the safe command when the device is dropped.
     pub(crate) fn run(mut self, commands: Receiver<Vector>) {

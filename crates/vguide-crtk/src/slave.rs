@@ -30,7 +30,7 @@ use vguide_device::slave::{ArmCommand, SlaveFault, SlaveLimits, SlaveLink};
 use crate::config::CrtkConfig;
 use crate::error::CrtkError;
 use crate::link::LinkStats;
-use crate::link_thread::{COMMAND_QUEUE, Link, STATES, Shared};
+use crate::link_thread::{Link, STATES, Shared};
 
 /// A CRTK arm following the proxy.
 pub struct CrtkSlave {
@@ -73,14 +73,7 @@ impl CrtkSlave {
                 });
             }
         }
-        let (tx, rx) = std::sync::mpsc::sync_channel(COMMAND_QUEUE);
-        let thread = std::thread::Builder::new()
-            .name("vguide-crtk-slave".into())
-            .spawn(move || link.run(rx))
-            .map_err(|e| CrtkError::Dds {
-                what: "starting the slave's link thread".into(),
-                detail: e.to_string(),
-            })?;
+        let (tx, thread) = link.spawn("vguide-crtk-slave")?;
         Ok(Self {
             coupling,
             limits,
