@@ -26,6 +26,10 @@ pub struct Args {
     /// Serve this long, s [default: until Ctrl-C].
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Also take servo_cp set-points, followed by a PD law: serve as a
+    /// position-controlled arm (a slave for `[slave] kind = "crtk"`).
+    #[arg(long)]
+    pub servo_cp: bool,
 }
 
 /// Serves until stopped, then prints what happened.
@@ -39,16 +43,23 @@ pub fn run(args: &Args) -> Result<()> {
         domain: args.domain,
         publish_hz: args.rate,
         duration_s: args.duration,
+        servo_cp: args.servo_cp,
         signals: true,
     };
     let report = crtk_sim::run(&options, |config, peer| {
         eprintln!(
-            "crtk-sim: the simulated device as a CRTK device at {} on DDS domain {}: measured_cp/measured_cv at {} Hz, servo_cf applied and held, servo_cp followed by a PD law ({} N/m, {} N·s/m), operating_state DISABLED until a state_command enable; Ctrl-C stops",
+            "crtk-sim: the simulated device as a CRTK device at {} on DDS domain {}: measured_cp/measured_cv at {} Hz, servo_cf applied and held{}, operating_state DISABLED until a state_command enable; Ctrl-C stops",
             config.namespace(),
             config.domain_id(),
             peer.publish_hz,
-            peer.position_stiffness,
-            peer.position_damping
+            if peer.position_commands {
+                format!(
+                    ", servo_cp followed by a PD law ({} N/m, {} N·s/m)",
+                    peer.position_stiffness, peer.position_damping
+                )
+            } else {
+                String::new()
+            }
         );
     })?;
     let f = report.held_force_n;

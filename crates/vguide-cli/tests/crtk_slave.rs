@@ -66,7 +66,7 @@ fn arm(dir: &Path) -> PathBuf {
 
 fn serve_arm(dir: &Path, domain: u32, duration_s: f64) -> Child {
     vguide()
-        .args(["crtk-sim", "--namespace", "/PSM1", "--domain"])
+        .args(["crtk-sim", "--servo-cp", "--namespace", "/PSM1", "--domain"])
         .arg(domain.to_string())
         .args(["--duration", &duration_s.to_string()])
         .arg("--config")

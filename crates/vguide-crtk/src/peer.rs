@@ -5,7 +5,8 @@
 //! takes `state_command` (`enable`, `disable`, `home`, `pause`, `resume`). `vguide
 //! crtk-sim` serves the simulated device this way.
 //!
-//! It also takes `servo_cp`, as a position-controlled arm (a dVRK PSM) does: the newest
+//! With [`PeerOptions::position_commands`] it also takes `servo_cp`, as a
+//! position-controlled arm (a dVRK PSM) does: the newest
 //! set-point is held and followed by a PD law of the served device's own,
 //! `f = k (x_cp − x) − b v`, with the state read on the tick before. The newest command
 //! decides the mode: a `servo_cf` after a `servo_cp` goes back to holding a force.
@@ -41,6 +42,10 @@ pub struct PeerOptions {
     pub frame_id: String,
     /// `operating_state` is republished at this interval as well as on every change.
     pub state_interval: Duration,
+    /// Take `servo_cp` set-points too (serve as a position-controlled arm). Off by
+    /// default: the extra reader was measured to raise the `servo_cf` round trip's p99
+    /// from about 1 ms to 6 to 10 ms on this 2-core VM.
+    pub position_commands: bool,
     /// The PD law that follows `servo_cp`: stiffness, N/m.
     pub position_stiffness: f64,
     /// Its damping, N·s/m.
@@ -55,6 +60,7 @@ impl Default for PeerOptions {
             duration: None,
             frame_id: "base".into(),
             state_interval: Duration::from_millis(100),
+            position_commands: false,
             // Critically damped on the simulated device's 0.06 kg: 58 rad/s.
             position_stiffness: 200.0,
             position_damping: 7.0,
@@ -233,7 +239,10 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
     let mut node = RosNode::open(config, "vguide_crtk_sim")?;
     let topics = open_topics(&mut node)?;
     let servo_cf = node.reader::<WrenchStamped>("servo_cf")?;
-    let servo_cp = node.reader::<PoseStamped>("servo_cp")?;
+    let servo_cp = match options.position_commands {
+        true => Some(node.reader::<PoseStamped>("servo_cp")?),
+        false => None,
+    };
     let state_command = node.reader::<crate::msg::StringStamped>("state_command")?;
     let mut make = make;
     let rest = make().read().map_or(Point::origin(), |s| s.position);
@@ -267,7 +276,7 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
                 let _ = topics.setpoint.publish(m);
             }
         }
-        while let Ok(Some((m, _))) = servo_cp.take() {
+        while let Some(Ok(Some((m, _)))) = servo_cp.as_ref().map(|r| r.take()) {
             served.follow(m.pose.position.to_point());
         }
         let (p, v) = served.step();

@@ -29,6 +29,8 @@ pub struct CrtkSimOptions {
     pub publish_hz: f64,
     /// Serve this long, s (`None`: until a signal).
     pub duration_s: Option<f64>,
+    /// Take `servo_cp` set-points too (serve as a position-controlled arm).
+    pub servo_cp: bool,
     /// Install SIGINT/SIGTERM/SIGHUP handlers.
     pub signals: bool,
 }
@@ -41,6 +43,7 @@ impl Default for CrtkSimOptions {
             domain: None,
             publish_hz: 500.0,
             duration_s: None,
+            servo_cp: false,
             signals: true,
         }
     }
@@ -93,6 +96,7 @@ pub fn run(
     let peer_options = PeerOptions {
         publish_hz: options.publish_hz,
         duration: options.duration_s.map(Duration::from_secs_f64),
+        position_commands: options.servo_cp,
         ..PeerOptions::default()
     };
     let stop = Arc::new(AtomicBool::new(false));
