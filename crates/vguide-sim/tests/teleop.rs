@@ -13,37 +13,7 @@ use vguide_sim::runner::Record;
 use vguide_sim::{Scenario, ScenarioConfig};
 
 fn scenario(fixture: &str, slave: &str, duration: f64) -> Scenario {
-    let text = format!(
-        r#"
-[sim]
-dt = 0.001
-duration = {duration}
-substeps = 4
-[device]
-mass = 0.06
-damping = 0.35
-[coupling]
-stiffness = 200.0
-admittance = 1.0
-[path]
-kind = "line"
-start = [0.0, 0.0, 0.0]
-end = [0.2, 0.0, 0.0]
-[speed]
-kind = "constant"
-value = 0.05
-[fixture]
-{fixture}
-[input]
-kind = "none"
-[slave]
-{slave}
-"#
-    );
-    ScenarioConfig::from_toml_str(&text, FsPath::new("test"), FsPath::new("."))
-        .unwrap()
-        .build()
-        .unwrap()
+    config(fixture, slave, duration, false).build().unwrap()
 }
 
 /// A force table along `direction`, sampled every millisecond.
