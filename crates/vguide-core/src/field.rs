@@ -126,7 +126,7 @@ impl GuidanceField {
     /// Evaluates the field at tool point `x`, given its (tracked) projection.
     pub fn evaluate(&self, x: &Point, projection: &Projection) -> FieldSample {
         let s = projection.s;
-        let tangent = self.path.tangent(s);
+        let tangent = self.path.tangent_at(projection);
         let correction = projection.point - x;
         // Only the correction's part across the tangent steers. Inside a smooth path the
         // correction is already across it; past the end of an open path (or near a

@@ -2,7 +2,7 @@
 //! answer, so that a self-crossing path is followed branch by branch.
 
 use crate::error::{CoreResult, positive};
-use crate::path::{Curve, Path, Point, Projection};
+use crate::path::{Curve, Locator, Path, Point, Projection};
 
 /// How the tracked nearest point searches, when it holds still, and when it gives up on
 /// the window.
@@ -121,6 +121,7 @@ impl Tracker {
             point: *x,
             distance: f64::INFINITY,
             at_window_edge: true,
+            locator: Locator::None,
         };
         for _ in 0..=MAX_WINDOW_SLIDES {
             let (lo, hi) = path.tracking_window(centre, self.config.window_m);
@@ -164,6 +165,7 @@ impl Tracker {
                     point,
                     distance: held,
                     at_window_edge: false,
+                    locator: Locator::None,
                 };
             }
         }

@@ -118,6 +118,32 @@ proptest! {
         prop_assert!(((q - p.point).norm() - p.distance).abs() < 1e-12);
     }
 
+    /// The shortcuts a tick takes are exact: the tangent at a tracked projection (found
+    /// from the segment or angle its search learnt) and the point and tangent found with one
+    /// lookup are bit for bit what `tangent(s)` and `point(s)` give.
+    #[test]
+    fn tangent_at_a_projection_and_point_and_tangent_are_exactly_the_lookups(
+        which in 0usize..5,
+        start in 0.0f64..1.0,
+        step in prop::array::uniform3(-0.004f64..0.004),
+        offset in prop::array::uniform3(-0.01f64..0.01),
+    ) {
+        let path = &shapes()[which];
+        let mut tracker = Tracker::new(TrackingConfig::default()).unwrap();
+        let s0 = start * path.length();
+        let mut x = path.point(s0) + Vector::from(offset);
+        for _ in 0..60 {
+            let p = tracker.update(path, &x);
+            prop_assert_eq!(path.tangent_at(&p), path.tangent(p.s), "{:?} at s = {}", path, p.s);
+            let global = path.nearest(&x);
+            prop_assert_eq!(path.tangent_at(&global), path.tangent(global.s));
+            let (point, tangent) = path.point_and_tangent(p.s + step[0]);
+            prop_assert_eq!(point, path.point(p.s + step[0]));
+            prop_assert_eq!(tangent, path.tangent(p.s + step[0]));
+            x += Vector::from(step);
+        }
+    }
+
     #[test]
     fn window_covering_the_whole_path_agrees_with_global(
         which in 0usize..5,

@@ -2,7 +2,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::Unit;
 
-use super::{Curve, Point, Projection, Vector, plane_basis, window_from_global};
+use super::{Curve, Locator, Point, Projection, Vector, plane_basis, window_from_global};
 use crate::error::{CoreError, CoreResult};
 
 /// A full circle (closed), traversed counter-clockwise about its normal, starting at
@@ -77,6 +77,20 @@ impl Circle {
     }
 }
 
+impl Circle {
+    /// `(cos, sin)` of the angle `s / r`.
+    fn angle(&self, s: f64) -> (f64, f64) {
+        let th = s / self.radius;
+        (th.cos(), th.sin())
+    }
+    fn point_at_angle(&self, cos: f64, sin: f64) -> Point {
+        self.center + self.radius * (cos * self.e1 + sin * self.e2)
+    }
+    fn tangent_at_angle(&self, cos: f64, sin: f64) -> Unit<Vector> {
+        Unit::new_unchecked(-sin * self.e1 + cos * self.e2)
+    }
+}
+
 impl Curve for Circle {
     fn length(&self) -> f64 {
         TAU * self.radius
@@ -85,12 +99,25 @@ impl Curve for Circle {
         true
     }
     fn point(&self, s: f64) -> Point {
-        let th = s / self.radius;
-        self.center + self.radius * (th.cos() * self.e1 + th.sin() * self.e2)
+        let (cos, sin) = self.angle(s);
+        self.point_at_angle(cos, sin)
     }
     fn tangent(&self, s: f64) -> Unit<Vector> {
-        let th = s / self.radius;
-        Unit::new_unchecked(-th.sin() * self.e1 + th.cos() * self.e2)
+        let (cos, sin) = self.angle(s);
+        self.tangent_at_angle(cos, sin)
+    }
+    fn tangent_at(&self, p: &Projection) -> Unit<Vector> {
+        match p.locator {
+            Locator::Angle { s, cos, sin } if s == p.s => self.tangent_at_angle(cos, sin),
+            _ => self.tangent(p.s),
+        }
+    }
+    fn point_and_tangent(&self, s: f64) -> (Point, Unit<Vector>) {
+        let (cos, sin) = self.angle(s);
+        (
+            self.point_at_angle(cos, sin),
+            self.tangent_at_angle(cos, sin),
+        )
     }
     fn nearest(&self, x: &Point) -> Projection {
         let r = x - self.center;
@@ -102,12 +129,14 @@ impl Curve for Circle {
             v.atan2(u).rem_euclid(TAU)
         };
         let s = self.wrap(th * self.radius);
-        let point = self.point(s);
+        let (cos, sin) = self.angle(s);
+        let point = self.point_at_angle(cos, sin);
         Projection {
             s,
             point,
             distance: (x - point).norm(),
             at_window_edge: false,
+            locator: Locator::Angle { s, cos, sin },
         }
     }
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {

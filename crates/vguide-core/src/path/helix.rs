@@ -2,7 +2,7 @@ use std::f64::consts::TAU;
 
 use nalgebra::Unit;
 
-use super::{Curve, Point, Projection, Vector, plane_basis};
+use super::{Curve, Locator, Point, Projection, Vector, plane_basis};
 use crate::error::{CoreError, CoreResult, positive};
 
 /// Longest helix, m: longer ones are no path a hand follows, and their queries would be
@@ -183,6 +183,7 @@ impl Curve for Helix {
             distance: (x - point).norm(),
             at_window_edge: (th - lo).abs() < edge_tol && lo > 0.0
                 || (th - hi).abs() < edge_tol && hi < self.length() / self.speed,
+            locator: Locator::None,
         }
     }
 }

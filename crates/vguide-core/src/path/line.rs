@@ -1,6 +1,6 @@
 use nalgebra::Unit;
 
-use super::{Curve, Point, Projection, Vector, window_from_global};
+use super::{Curve, Locator, Point, Projection, Vector, window_from_global};
 use crate::error::{CoreError, CoreResult};
 
 /// A straight segment from `start` to `end` (open).
@@ -65,6 +65,7 @@ impl Curve for LineSegment {
             point,
             distance: (x - point).norm(),
             at_window_edge: false,
+            locator: Locator::None,
         }
     }
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {

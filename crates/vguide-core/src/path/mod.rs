@@ -36,6 +36,30 @@ pub struct Projection {
     /// True when a windowed query found its minimum on the window's boundary rather than
     /// inside it (the true nearest point may lie outside the window).
     pub at_window_edge: bool,
+    /// What the search learnt about where the point lies, so that [`Curve::tangent_at`]
+    /// needs no second lookup. [`Locator::None`] is always correct.
+    pub locator: Locator,
+}
+
+/// Where on its curve a projection landed, beyond its arclength. A curve checks that it
+/// still fits the projection's `s` before it uses it, and otherwise looks `s` up again, so
+/// the tangent it gives is the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Locator {
+    /// Nothing known: the tangent is looked up from `s`.
+    #[default]
+    None,
+    /// The polyline segment that holds the point.
+    Segment(usize),
+    /// A circle's angle `s / r` at arclength `s`, as its cosine and sine.
+    Angle {
+        /// The arclength they were taken at, m.
+        s: f64,
+        /// `cos(s / r)`.
+        cos: f64,
+        /// `sin(s / r)`.
+        sin: f64,
+    },
 }
 
 /// A curve parametrised by arclength.
@@ -48,6 +72,15 @@ pub trait Curve {
     fn point(&self, s: f64) -> Point;
     /// The unit tangent at `s`, continuous in `s`.
     fn tangent(&self, s: f64) -> Unit<Vector>;
+    /// The unit tangent at a projection's `s`: exactly `tangent(p.s)`, found with what the
+    /// search learnt (its [`Locator`]) where the curve can.
+    fn tangent_at(&self, p: &Projection) -> Unit<Vector> {
+        self.tangent(p.s)
+    }
+    /// `(point(s), tangent(s))` exactly, found with one lookup where the curve can.
+    fn point_and_tangent(&self, s: f64) -> (Point, Unit<Vector>) {
+        (self.point(s), self.tangent(s))
+    }
     /// The globally nearest point to `x`.
     fn nearest(&self, x: &Point) -> Projection;
     /// The nearest point to `x` among those with arclength in `[s_lo, s_hi]`.
@@ -113,6 +146,12 @@ impl Curve for Path {
     }
     fn tangent(&self, s: f64) -> Unit<Vector> {
         dispatch!(self, p => p.tangent(s))
+    }
+    fn tangent_at(&self, q: &Projection) -> Unit<Vector> {
+        dispatch!(self, p => p.tangent_at(q))
+    }
+    fn point_and_tangent(&self, s: f64) -> (Point, Unit<Vector>) {
+        dispatch!(self, p => p.point_and_tangent(s))
     }
     fn nearest(&self, x: &Point) -> Projection {
         dispatch!(self, p => p.nearest(x))
@@ -221,6 +260,7 @@ pub(crate) fn window_from_global<C: Curve + ?Sized>(
             point,
             distance: (x - point).norm(),
             at_window_edge: true,
+            locator: Locator::None,
         }
     };
     let (a, b) = (at(lo), at(hi));

@@ -228,7 +228,7 @@ impl Operator {
         }
         self.last_s = projection.s;
         self.progress += ds;
-        let hand_tangent = path.tangent(projection.s);
+        let hand_tangent = path.tangent_at(&projection);
         let v_t = v.dot(hand_tangent.as_ref());
 
         // Pass statistics: time and distance per bin. What the hand does now answers a cue
@@ -255,14 +255,15 @@ impl Operator {
         let s_e = s_start + self.intent;
         let tremor = self.tremor_direction.as_ref()
             * (p.tremor_amplitude * (TAU * p.tremor_frequency * self.t + self.tremor_phase).sin());
-        let x_e = path.point(s_e) + tremor;
-        let v_e = path.tangent(s_e).as_ref() * v_int;
+        let (on_path, tangent_e) = path.point_and_tangent(s_e);
+        let x_e = on_path + tremor;
+        let v_e = tangent_e.as_ref() * v_int;
         // Feedforward: the hand pre-compensates the resistance it expects at the intended
         // speed (an internal model of the load), so only the unexpected part stretches it.
         let (r0, b_hat) = self.expected_load;
         // It goes with the intended motion and stops when the operator means to stop.
         let feedforward = if v_int > 0.0 {
-            path.tangent(s_e).as_ref() * (r0 + b_hat * v_int)
+            tangent_e.as_ref() * (r0 + b_hat * v_int)
         } else {
             Vector::zeros()
         };

@@ -6,7 +6,7 @@ use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::{Polyline as ParryPolyline, SegmentPointLocation};
 
 use super::blocks::Blocks;
-use super::{Curve, Point, Projection, Vector};
+use super::{Curve, Locator, Point, Projection, Vector};
 
 mod window;
 use crate::error::{CoreError, CoreResult};
@@ -279,6 +279,26 @@ impl Polyline {
         }
     }
 
+    /// The point at (wrapped) arclength `s` on segment `i`.
+    fn point_in_segment(&self, i: usize, s: f64) -> Point {
+        let t = s - self.cumulative_s[i];
+        self.vertices[i] + self.segment_direction[i] * t
+    }
+
+    /// The interpolated unit tangent at (wrapped) arclength `s` on segment `i`.
+    fn tangent_in_segment(&self, i: usize, s: f64) -> Unit<Vector> {
+        let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
+        let u = ((s - self.cumulative_s[i]) / len).clamp(0.0, 1.0);
+        let j = (i + 1) % self.vertices.len();
+        let t = self.vertex_tangent[i] * (1.0 - u) + self.vertex_tangent[j] * u;
+        let n = t.norm();
+        if n < 1e-9 {
+            Unit::new_unchecked(self.segment_direction[i])
+        } else {
+            Unit::new_unchecked(t / n)
+        }
+    }
+
     /// Arclength of vertex `k` in unwrapped coordinates: on a closed polyline `k` may be
     /// negative or exceed the segment count; on an open one it is clamped.
     fn vertex_s(&self, k: isize) -> f64 {
@@ -301,23 +321,29 @@ impl Curve for Polyline {
     }
     fn point(&self, s: f64) -> Point {
         let s = self.wrap(s);
-        let i = self.segment_at(s);
-        let t = s - self.cumulative_s[i];
-        self.vertices[i] + self.segment_direction[i] * t
+        self.point_in_segment(self.segment_at(s), s)
     }
     fn tangent(&self, s: f64) -> Unit<Vector> {
         let s = self.wrap(s);
-        let i = self.segment_at(s);
-        let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
-        let u = ((s - self.cumulative_s[i]) / len).clamp(0.0, 1.0);
-        let j = (i + 1) % self.vertices.len();
-        let t = self.vertex_tangent[i] * (1.0 - u) + self.vertex_tangent[j] * u;
-        let n = t.norm();
-        if n < 1e-9 {
-            Unit::new_unchecked(self.segment_direction[i])
-        } else {
-            Unit::new_unchecked(t / n)
+        self.tangent_in_segment(self.segment_at(s), s)
+    }
+    fn tangent_at(&self, p: &Projection) -> Unit<Vector> {
+        match p.locator {
+            // The segment `segment_at` would find for this `s` (the half-open interval).
+            Locator::Segment(i)
+                if i < self.segment_count()
+                    && self.cumulative_s[i] <= p.s
+                    && p.s < self.cumulative_s[i + 1] =>
+            {
+                self.tangent_in_segment(i, p.s)
+            }
+            _ => self.tangent(p.s),
         }
+    }
+    fn point_and_tangent(&self, s: f64) -> (Point, Unit<Vector>) {
+        let s = self.wrap(s);
+        let i = self.segment_at(s);
+        (self.point_in_segment(i, s), self.tangent_in_segment(i, s))
     }
     fn nearest(&self, x: &Point) -> Projection {
         let (proj, (seg, location)) = self
@@ -337,6 +363,7 @@ impl Curve for Polyline {
             point,
             distance: (x - point).norm(),
             at_window_edge: false,
+            locator: Locator::Segment(i),
         }
     }
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {

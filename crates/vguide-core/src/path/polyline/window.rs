@@ -3,7 +3,7 @@
 //! segment with a fraction of the projections (`super::super::blocks`).
 
 use super::super::blocks::{BLOCK_SEGMENTS, MAX_RUNS, Run, may_hold};
-use super::{Curve, Point, Polyline, Projection};
+use super::{Curve, Locator, Point, Polyline, Projection};
 
 /// The nearest point found so far in a windowed search.
 struct Best {
@@ -15,6 +15,8 @@ struct Best {
     s: f64,
     /// The point.
     point: Point,
+    /// Its segment.
+    segment: usize,
 }
 
 impl Polyline {
@@ -40,12 +42,12 @@ impl Polyline {
         // Walk the segments from the one holding `lo`, keeping the unwrapped start `s0`.
         let mut i = self.segment_at(lo - lap_offset);
         let mut s0 = self.cumulative_s[i] + lap_offset;
-        let mut best = (f64::INFINITY, lo, Point::origin());
+        let mut best = (f64::INFINITY, lo, Point::origin(), i);
         loop {
             let (s, p) = self.project_on_segment(x, i, s0, lo, hi);
             let d2 = (x - p).norm_squared();
             if d2 < best.0 {
-                best = (d2, s, p);
+                best = (d2, s, p, i);
             }
             s0 += self.cumulative_s[i + 1] - self.cumulative_s[i];
             i += 1;
@@ -59,8 +61,8 @@ impl Polyline {
                 break;
             }
         }
-        let (d2, s, point) = best;
-        self.projection_in_range(s, point, d2, lo, hi)
+        let (d2, s, point, segment) = best;
+        self.projection_in_range(s, point, d2, (lo, hi), segment)
     }
 
     /// The range actually searched (an open path's clipped to `[0, L]`) and the unwrapped
@@ -81,7 +83,14 @@ impl Polyline {
 
     /// The projection found in `[lo, hi]`, flagged when it sits on an edge of the range
     /// that is not an end of an open path.
-    fn projection_in_range(&self, s: f64, point: Point, d2: f64, lo: f64, hi: f64) -> Projection {
+    fn projection_in_range(
+        &self,
+        s: f64,
+        point: Point,
+        d2: f64,
+        (lo, hi): (f64, f64),
+        segment: usize,
+    ) -> Projection {
         let tol = 1e-12 * self.length().max(1.0);
         let at_lo = (s - lo).abs() <= tol && (self.closed || lo > 0.0);
         let at_hi = (s - hi).abs() <= tol && (self.closed || hi < self.length());
@@ -90,6 +99,7 @@ impl Polyline {
             point,
             distance: d2.sqrt(),
             at_window_edge: at_lo || at_hi,
+            locator: Locator::Segment(segment),
         }
     }
 
@@ -166,6 +176,7 @@ impl Polyline {
                     order,
                     s,
                     point: p,
+                    segment: i,
                 };
             }
         }
@@ -195,6 +206,7 @@ impl Polyline {
             order: usize::MAX,
             s: lo,
             point: Point::origin(),
+            segment: runs[first].segment,
         };
         self.scan_run(x, &runs[first], (lo, hi), &mut best);
         let mut reach = best.d2.sqrt();
@@ -204,7 +216,13 @@ impl Polyline {
                 reach = best.d2.sqrt();
             }
         }
-        let Best { d2, s, point, .. } = best;
-        self.projection_in_range(s, point, d2, lo, hi)
+        let Best {
+            d2,
+            s,
+            point,
+            segment,
+            ..
+        } = best;
+        self.projection_in_range(s, point, d2, (lo, hi), segment)
     }
 }
