@@ -127,6 +127,12 @@ impl Controller {
     pub fn tracker(&self) -> &Tracker {
         &self.tracker
     }
+    /// A copy of the tracker before a tick, when that tick will track the master's
+    /// position (not the proxy's); `None` otherwise. No allocation.
+    pub fn tick_tracker(&self) -> Option<Tracker> {
+        let tracks_master = self.field_at == FieldAt::Master || !self.fixture.uses_proxy();
+        tracks_master.then(|| self.tracker.clone())
+    }
     /// True while a demonstrated pause's dwell holds `v_d` at zero.
     pub fn in_pause(&self) -> bool {
         self.pause_clock.in_dwell()

@@ -96,6 +96,22 @@ impl Tracker {
         self.reacquisitions
     }
 
+    /// True when `self` answers any query exactly as `other` does: the same configuration,
+    /// `s*` and count of lost ticks (re-acquisition counts may differ).
+    pub fn in_step_with(&self, other: &Tracker) -> bool {
+        self.config == other.config && self.s == other.s && self.lost_ticks == other.lost_ticks
+    }
+
+    /// Takes the update another tracker made, `before` → `after`, when `self` was in step
+    /// with `before` ([`Tracker::in_step_with`]): the update `self` would have made for the
+    /// same query, its re-acquisition count advanced as `before`'s was.
+    pub fn follow(&mut self, before: &Tracker, after: &Tracker) {
+        debug_assert!(self.in_step_with(before));
+        self.s = after.s;
+        self.lost_ticks = after.lost_ticks;
+        self.reacquisitions += after.reacquisitions - before.reacquisitions;
+    }
+
     /// Forgets the path; the next update acquires it globally.
     pub fn reset(&mut self) {
         self.s = None;

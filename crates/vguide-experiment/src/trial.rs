@@ -5,7 +5,7 @@ use vguide_core::path::{Curve, Vector};
 use vguide_core::speed::SpeedProfile;
 use vguide_sim::Scenario;
 use vguide_sim::device::{DeviceParams, SimDevice};
-use vguide_sim::operator::{Operator, PassLesson};
+use vguide_sim::operator::{Operator, PassLesson, Tracked};
 
 /// The measures of one trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -162,9 +162,24 @@ pub fn run_trial(
             position: scenario.device.position(),
             velocity: scenario.device.velocity(),
         };
+        let before = scenario.controller.tick_tracker();
         let out = scenario.controller.tick(&master, dt);
         faulted |= out.fault.is_some();
-        let hand = operator.force(&path, &master.position, &master.velocity, &out.force);
+        let state = (&master.position, &master.velocity, &out.force);
+        // The operator's hand is the master: where the controller's tracker found it is
+        // where the operator's own would, whenever the two were in step.
+        let hand = match before {
+            Some(before) if out.fault.is_none() => {
+                let tracked = Tracked {
+                    before: &before,
+                    after: scenario.controller.tracker(),
+                    s: out.field.s,
+                    tangent: out.field.tangent,
+                };
+                operator.force_tracked(&path, state, &tracked)
+            }
+            _ => operator.force(&path, state.0, state.1, state.2),
+        };
         scenario
             .device
             .step(&(out.force + hand), dt, scenario.substeps);

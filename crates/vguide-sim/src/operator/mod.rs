@@ -80,6 +80,19 @@ pub struct Operator {
     pass_started: bool,
 }
 
+/// Another tracker's update of the hand's position, for [`Operator::force_tracked`].
+#[derive(Debug, Clone, Copy)]
+pub struct Tracked<'a> {
+    /// That tracker before its update.
+    pub before: &'a Tracker,
+    /// That tracker after it.
+    pub after: &'a Tracker,
+    /// The (wrapped) arclength it found, m.
+    pub s: f64,
+    /// The path's unit tangent there.
+    pub tangent: Unit<Vector>,
+}
+
 impl Operator {
     /// A fresh operator for `path`, ticking every `dt` seconds, believing
     /// `params.initial_speed` everywhere, in bins of `bin_length` metres. `seed` drives the
@@ -186,6 +199,11 @@ impl Operator {
         ((s / self.bin_length) as usize).min(self.believed.len() - 1)
     }
 
+    /// The operator's own tracker of the hand on the path.
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
     /// True once a pass has started.
     pub fn pass_started(&self) -> bool {
         self.pass_started
@@ -216,25 +234,56 @@ impl Operator {
     /// `device_force`, for the tick that starts now, N. Advances the operator's state by one
     /// tick.
     pub fn force(&mut self, path: &Path, x: &Point, v: &Vector, device_force: &Vector) -> Vector {
+        let projection = self.tracker.update(path, x);
+        let hand_tangent = path.tangent_at(&projection);
+        self.force_at(path, x, v, device_force, projection.s, hand_tangent)
+    }
+
+    /// [`Operator::force`] with the hand's place on the path taken from another tracker's
+    /// update of the same `x` on the same path, when the operator's own tracker was in step
+    /// with it beforehand: the result is exactly `force`'s, without a second search. Falls
+    /// back to `force` when the trackers are not in step.
+    pub fn force_tracked(
+        &mut self,
+        path: &Path,
+        (x, v, device_force): (&Point, &Vector, &Vector),
+        tracked: &Tracked<'_>,
+    ) -> Vector {
+        if !self.tracker.in_step_with(tracked.before) {
+            return self.force(path, x, v, device_force);
+        }
+        self.tracker.follow(tracked.before, tracked.after);
+        self.force_at(path, x, v, device_force, tracked.s, tracked.tangent)
+    }
+
+    /// One tick with the hand at arclength `s` (wrapped), tangent `hand_tangent` there.
+    fn force_at(
+        &mut self,
+        path: &Path,
+        x: &Point,
+        v: &Vector,
+        device_force: &Vector,
+        s: f64,
+        hand_tangent: Unit<Vector>,
+    ) -> Vector {
         let dt = self.dt;
         let p = &self.params;
         let l = self.path_length;
 
         // Where the hand is on the path, unwrapped across a closed path's seam.
-        let projection = self.tracker.update(path, x);
-        let mut ds = projection.s - self.last_s;
+        let projection_s = s;
+        let mut ds = projection_s - self.last_s;
         if self.closed {
             ds -= l * (ds / l).round();
         }
-        self.last_s = projection.s;
+        self.last_s = projection_s;
         self.progress += ds;
-        let hand_tangent = path.tangent_at(&projection);
         let v_t = v.dot(hand_tangent.as_ref());
 
         // Pass statistics: time and distance per bin. What the hand does now answers a cue
         // felt `τ_d` ago, so it is credited to where that cue was felt (feedback-error
         // learning): next time the correction comes early enough.
-        let bin = self.bin(projection.s - v_t.max(0.0) * p.reaction_delay);
+        let bin = self.bin(projection_s - v_t.max(0.0) * p.reaction_delay);
         self.bin_time[bin] += dt;
         self.bin_distance[bin] += ds.max(0.0);
 
