@@ -10,8 +10,11 @@
 
 use super::{Point, Vector};
 
-/// Segments per block.
-pub const BLOCK_SEGMENTS: usize = 16;
+/// Segments per block. With 8 a ±32-segment window is about 9 blocks: more capsule tests
+/// than with 16, but only the nearest 8 or so segments are projected onto, and the
+/// closed-loop trajectory trial ran in 8 ms a trial against 14.6 ms with 16 (criterion
+/// medians on the same machine; the answer is the same for any block size).
+pub const BLOCK_SEGMENTS: usize = 8;
 
 /// A block is skipped only when its bound exceeds the best distance by more than this, m:
 /// far above the rounding of either number, so a skipped block never held a point as
@@ -113,5 +116,6 @@ pub struct Run {
     pub radius: f64,
 }
 
-/// Most runs a window is searched in by blocks; a wider range falls back to the scan.
-pub const MAX_RUNS: usize = 12;
+/// Most runs a window is searched in by blocks (a ±32-segment window needs at most 10);
+/// a wider range falls back to the scan.
+pub const MAX_RUNS: usize = 20;
