@@ -14,6 +14,7 @@ pub mod field;
 pub mod fixture;
 pub mod gravity;
 pub mod limits;
+mod lookup;
 pub mod path;
 pub mod pause;
 pub mod range;

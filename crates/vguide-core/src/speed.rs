@@ -173,7 +173,9 @@ impl SpeedProfile {
                 length,
             } => (mean + amplitude * (TAU * cycles * s / length + phase).cos()).max(0.0),
             Self::Table { s: ss, v } => {
-                let i = ss.partition_point(|&x| x <= s);
+                // Recorded profiles are sampled nearly evenly: start where `s` would be.
+                let guess = crate::lookup::even_guess(ss, s);
+                let i = crate::lookup::partition_from(ss, guess, s);
                 if i == 0 {
                     v[0]
                 } else if i == ss.len() {

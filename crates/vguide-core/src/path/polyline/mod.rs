@@ -232,51 +232,15 @@ impl Polyline {
         let i = match near.into_iter().find(|&i| contains(i)) {
             Some(i) => i,
             None => {
-                // Gallop from the hint to a bracket of the vertices that holds `s`, then
-                // search only that: the same partition point as a search of the whole
-                // table, found in a few steps when `s` is near the last answer.
-                let (lo, hi) = self.bracket(hint, s);
-                let i = lo + self.cumulative_s[lo..hi].partition_point(|&c| c <= s);
-                i.saturating_sub(1).min(last)
+                // Gallop from the hint: the same partition point as a search of the
+                // whole table, found in a few steps when `s` is near the last answer.
+                crate::lookup::partition_from(&self.cumulative_s, hint, s)
+                    .saturating_sub(1)
+                    .min(last)
             }
         };
         self.segment_hint.store(i, Ordering::Relaxed);
         i
-    }
-
-    /// Indices `lo..hi` of `cumulative_s` whose partition point for `c <= s` is that of
-    /// the whole table: every entry before `lo` is `<= s` and every entry from `hi` on is
-    /// `> s`. Found by doubling steps from `hint`.
-    fn bracket(&self, hint: usize, s: f64) -> (usize, usize) {
-        let n = self.cumulative_s.len();
-        let mut step = 1;
-        if self.cumulative_s[hint] <= s {
-            let mut lo = hint;
-            loop {
-                let next = lo + step;
-                if next >= n {
-                    return (lo, n);
-                }
-                if self.cumulative_s[next] > s {
-                    return (lo, next + 1);
-                }
-                lo = next;
-                step *= 2;
-            }
-        } else {
-            let mut hi = hint;
-            loop {
-                if hi < step {
-                    return (0, hi + 1);
-                }
-                let next = hi - step;
-                if self.cumulative_s[next] <= s {
-                    return (next, hi + 1);
-                }
-                hi = next;
-                step *= 2;
-            }
-        }
     }
 
     /// The point at (wrapped) arclength `s` on segment `i`.

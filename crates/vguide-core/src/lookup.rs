@@ -1,0 +1,100 @@
+//! Lookups in sorted tables that start from a guess: a servo-rate query lands near the last
+//! one (or, in an evenly sampled table, near where its value says), so galloping out from
+//! the guess brackets the answer in a few steps instead of a search of the whole table.
+
+/// `table.partition_point(|&c| c <= x)` for an ascending `table`, found by doubling steps
+/// from `guess` to a bracket that holds the answer and a binary search of only that
+/// bracket. The result is the same whatever the guess (any `guess` is clamped into range).
+pub(crate) fn partition_from(table: &[f64], guess: usize, x: f64) -> usize {
+    let n = table.len();
+    if n == 0 {
+        return 0;
+    }
+    let guess = guess.min(n - 1);
+    let (lo, hi) = bracket(table, guess, x);
+    lo + table[lo..hi].partition_point(|&c| c <= x)
+}
+
+/// Indices `lo..hi` such that every entry before `lo` is `<= x` and every entry from `hi`
+/// on is `> x`.
+fn bracket(table: &[f64], guess: usize, x: f64) -> (usize, usize) {
+    let n = table.len();
+    let mut step = 1;
+    if table[guess] <= x {
+        let mut lo = guess;
+        loop {
+            let next = lo + step;
+            if next >= n {
+                return (lo, n);
+            }
+            if table[next] > x {
+                return (lo, next + 1);
+            }
+            lo = next;
+            step *= 2;
+        }
+    } else {
+        let mut hi = guess;
+        loop {
+            if hi < step {
+                return (0, hi + 1);
+            }
+            let next = hi - step;
+            if table[next] <= x {
+                return (next, hi + 1);
+            }
+            hi = next;
+            step *= 2;
+        }
+    }
+}
+
+/// Where `x` would sit in an ascending `table` if its entries were evenly spaced: a
+/// guess for [`partition_from`].
+pub(crate) fn even_guess(table: &[f64], x: f64) -> usize {
+    let (Some(&first), Some(&last)) = (table.first(), table.last()) else {
+        return 0;
+    };
+    let span = last - first;
+    if span > 0.0 {
+        // A NaN or out-of-range fraction saturates into range in the cast.
+        ((x - first) / span * (table.len() - 1) as f64) as usize
+    } else {
+        0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn galloping_from_any_guess_finds_the_partition_point(
+            steps in prop::collection::vec(1e-6f64..1.0, 1..200),
+            guess in 0usize..400,
+            x in -1.0f64..120.0,
+        ) {
+            let table: Vec<f64> = steps.iter().scan(0.0, |acc, d| { *acc += d; Some(*acc) }).collect();
+            let expected = table.partition_point(|&c| c <= x);
+            prop_assert_eq!(partition_from(&table, guess, x), expected);
+            prop_assert_eq!(partition_from(&table, even_guess(&table, x), x), expected);
+            // Exactly on an entry, too.
+            let on = table[guess % table.len()];
+            prop_assert_eq!(partition_from(&table, guess / 2, on), table.partition_point(|&c| c <= on));
+        }
+    }
+
+    #[test]
+    fn nan_and_empty_tables_behave_as_partition_point() {
+        let table = [0.0, 1.0, 2.0];
+        assert_eq!(partition_from(&table, 1, f64::NAN), 0);
+        assert_eq!(
+            partition_from(&table, even_guess(&table, f64::NAN), f64::NAN),
+            0
+        );
+        assert_eq!(partition_from(&[], 3, 1.0), 0);
+        assert_eq!(even_guess(&[], 1.0), 0);
+    }
+}
