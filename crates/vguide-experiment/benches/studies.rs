@@ -10,6 +10,11 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use vguide_experiment::sweep::{parse_axis, run_sweep};
 use vguide_experiment::{ExperimentKind, ExperimentSpec, SpecOptions, run_experiment};
 
+/// The experiment defaults as a config table (what `vguide` starts from with no file).
+fn defaults() -> toml::Table {
+    vguide_experiment::config::load_with_overrides(None, &[]).unwrap()
+}
+
 fn spec(kind: ExperimentKind, out: &str) -> ExperimentSpec {
     let options = SpecOptions {
         kind,
@@ -22,7 +27,7 @@ fn spec(kind: ExperimentKind, out: &str) -> ExperimentSpec {
         conditions: None,
         replace: true,
     };
-    ExperimentSpec::new(&options, toml::Table::new()).unwrap()
+    ExperimentSpec::new(&options, defaults()).unwrap()
 }
 
 fn table_ii(c: &mut Criterion) {
@@ -56,7 +61,7 @@ fn sweep(c: &mut Criterion) {
         parse_axis("k_tau=0.05:1:10").unwrap(),
         parse_axis("k_sv=0:40:11").unwrap(),
     ];
-    let table = toml::Table::new();
+    let table = defaults();
     group.bench_function("circle_k_tau_10_x_k_sv_11_2_threads", |b| {
         b.iter(|| {
             run_sweep(&spec, &table, &axes, 2, &|_, _| {}, None)

@@ -106,6 +106,27 @@ fn target_index(spec: &ExperimentSpec, targets: &[Target], subject: usize, trial
     rng.random_range(0..targets.len())
 }
 
+/// A freehand block's output taken from an earlier run's rows: that subject's freehand
+/// rows, in their order.
+pub(crate) fn reused(
+    rows: &[TrialRow],
+    block: &Block,
+    trials: usize,
+    trial_done: &dyn Fn(),
+) -> BlockOutput {
+    let rows: Vec<TrialRow> = rows
+        .iter()
+        .filter(|r| r.subject == block.subject + 1 && r.condition == "freehand")
+        .cloned()
+        .collect();
+    debug_assert_eq!(rows.len(), trials);
+    (0..rows.len()).for_each(|_| trial_done());
+    BlockOutput {
+        rows,
+        ..BlockOutput::default()
+    }
+}
+
 pub(crate) fn run_block(
     plan: &Plan<'_>,
     block: &Block,

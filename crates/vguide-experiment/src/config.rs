@@ -365,6 +365,29 @@ const FIXTURE_KEYS: [&str; 9] = [
     "k_delta_max",
     "speed_filter_hz",
 ];
+/// The fixture gains the freehand condition never reads: it has no fixture (only `k_c`
+/// shapes its field, which its metrics read).
+const GAINS_FREEHAND_IGNORES: [&str; 8] = [
+    "k_pf",
+    "f_push",
+    "k_v",
+    "k_sv",
+    "k_tau",
+    "k_delta_min",
+    "k_delta_max",
+    "speed_filter_hz",
+];
+
+/// True when `key` (bare, or `fixture.name`) is a fixture gain the freehand condition
+/// never reads, so that its trials are the same whatever the key's value.
+pub fn freehand_ignores(key: &str) -> bool {
+    let (section, name) = match key.split_once('.') {
+        Some((section, name)) => (section, name),
+        None => (resolve_bare_key(key).unwrap_or(""), key),
+    };
+    section == "fixture" && GAINS_FREEHAND_IGNORES.contains(&name)
+}
+
 const COUPLING_KEYS: [&str; 4] = ["stiffness", "damping", "admittance", "coupling_damping"];
 
 /// The unit of a swept key (`fixture.k_sv` or `k_sv`), for axis labels; `None` for a

@@ -274,6 +274,23 @@ pub fn run_experiment(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<ExperimentOutcome, ExperimentError> {
+    run_experiment_reusing(spec, threads, progress, None)
+}
+
+/// [`run_experiment`], with the freehand blocks taken from `freehand` (the freehand rows
+/// of an earlier run) instead of run again, when that earlier run was of a spec that
+/// differs from this one only in what the freehand condition never reads (see
+/// [`config::freehand_ignores`]): the caller's promise. The outcome is then exactly
+/// `run_experiment`'s. Ignored (everything runs) when the spec traces subjects or has a
+/// retention block, whose freehand parts are not in the rows.
+pub fn run_experiment_reusing(
+    spec: &ExperimentSpec,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    freehand: Option<&[TrialRow]>,
+) -> Result<ExperimentOutcome, ExperimentError> {
+    let reuse = freehand
+        .filter(|_| spec.traced_subjects == 0 && spec.config.protocol.retention_trials == 0);
     check_counts(spec.subjects, spec.trials)?;
     let guide = match (spec.kind, &spec.guide) {
         (ExperimentKind::Trajectory, Some(g)) => Some(g.clone()),
@@ -341,10 +358,16 @@ pub fn run_experiment(
         blocks
             .par_iter()
             .map(|block| {
-                run_block(&plan, block, &|| {
+                let trial_done = || {
                     let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(d, total);
-                })
+                };
+                match reuse {
+                    Some(rows) if conditions[block.condition_index] == Condition::FREEHAND => {
+                        Ok(block::reused(rows, block, spec.trials, &trial_done))
+                    }
+                    _ => run_block(&plan, block, &trial_done),
+                }
             })
             .collect()
     });

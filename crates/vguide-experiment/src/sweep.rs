@@ -3,7 +3,7 @@
 use crate::config::{ExperimentConfig, set_key};
 use crate::error::ExperimentError;
 use crate::report::{ConditionSummary, summarise};
-use crate::{ExperimentSpec, run_experiment};
+use crate::{ExperimentSpec, run_experiment_reusing};
 
 /// One swept key and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +91,10 @@ pub fn run_sweep(
         .collect();
     let total = indices.len();
     let mut points = Vec::with_capacity(total);
+    // When no axis is read by the freehand condition, its trials are the same at every
+    // point: they run at the first point that runs, and are taken from there after.
+    let freehand_fixed = axes.iter().all(|a| crate::config::freehand_ignores(&a.key));
+    let mut freehand: Option<Vec<crate::TrialRow>> = None;
     for (done, index) in indices.into_iter().enumerate() {
         let mut rest = index;
         let mut values = vec![0.0; axes.len()];
@@ -117,8 +121,13 @@ pub fn run_sweep(
                     traced_subjects: 0,
                     ..base_spec.clone()
                 };
-                match run_experiment(&spec, threads, &|_, _| {}) {
-                    Ok(outcome) => Ok(summarise(&outcome, spec.seed)),
+                match run_experiment_reusing(&spec, threads, &|_, _| {}, freehand.as_deref()) {
+                    Ok(outcome) => {
+                        if freehand_fixed && freehand.is_none() {
+                            freehand = Some(outcome.rows.clone());
+                        }
+                        Ok(summarise(&outcome, spec.seed))
+                    }
                     Err(e) => Err(e.to_string()),
                 }
             }

@@ -1,0 +1,79 @@
+//! A sweep over fixture gains runs the freehand condition once and takes its trials from
+//! there at every other grid point. That must change nothing: each point's summary equals
+//! the summary of the same experiment run in full on its own.
+
+use vguide_experiment::config::{ExperimentConfig, freehand_ignores, set_key};
+use vguide_experiment::report::summarise;
+use vguide_experiment::sweep::{parse_axis, run_sweep};
+use vguide_experiment::{ExperimentKind, ExperimentSpec, SpecOptions, run_experiment};
+
+/// The experiment defaults as a config table (what `vguide` starts from with no file).
+fn defaults() -> toml::Table {
+    vguide_experiment::config::load_with_overrides(None, &[]).unwrap()
+}
+
+fn spec(out: &str) -> ExperimentSpec {
+    let options = SpecOptions {
+        kind: ExperimentKind::Circle,
+        config_file: None,
+        subjects: 2,
+        trials: 2,
+        seed: 5,
+        guide: None,
+        out: std::env::temp_dir().join(out),
+        conditions: None,
+        replace: true,
+    };
+    ExperimentSpec::new(&options, defaults()).unwrap()
+}
+
+#[test]
+fn a_sweep_point_with_reused_freehand_trials_equals_its_full_run() {
+    let base = spec("vguide-test-sweep-reuse");
+    let axes = [
+        parse_axis("k_tau=0.2:0.8:2").unwrap(),
+        parse_axis("k_sv=5:30:2").unwrap(),
+    ];
+    let points = run_sweep(&base, &defaults(), &axes, 2, &|_, _| {}, None).unwrap();
+    assert_eq!(points.len(), 4);
+    for point in &points {
+        let mut table = defaults();
+        for (axis, v) in axes.iter().zip(&point.values) {
+            set_key(&mut table, &axis.key, *v).unwrap();
+        }
+        let mut config =
+            ExperimentConfig::from_table(table, std::path::Path::new("point")).unwrap();
+        config.protocol.retention_trials = 0;
+        let full = ExperimentSpec {
+            config,
+            traced_subjects: 0,
+            ..base.clone()
+        };
+        let alone = summarise(&run_experiment(&full, 2, &|_, _| {}).unwrap(), full.seed);
+        assert_eq!(
+            point.summary.as_ref().unwrap(),
+            &alone,
+            "at {:?}",
+            point.values
+        );
+    }
+}
+
+#[test]
+fn only_fixture_gains_freehand_never_reads_are_reused() {
+    for key in ["k_tau", "fixture.k_sv", "k_pf", "speed_filter_hz"] {
+        assert!(freehand_ignores(key), "{key}");
+    }
+    // k_c shapes the field the freehand metrics read; the coupling and the rest are not
+    // fixture gains at all.
+    for key in [
+        "k_c",
+        "fixture.k_c",
+        "stiffness",
+        "coupling.k_tau",
+        "operator.k_tau",
+        "nonsense",
+    ] {
+        assert!(!freehand_ignores(key), "{key}");
+    }
+}
