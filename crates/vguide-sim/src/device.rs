@@ -35,6 +35,8 @@ pub struct SimDevice {
     params: DeviceParams,
     position: Point,
     velocity: Vector,
+    /// The last sub-step's coefficients, reused while the sub-step length stays the same.
+    step: Option<LinearStep>,
 }
 
 impl SimDevice {
@@ -45,6 +47,7 @@ impl SimDevice {
             params,
             position,
             velocity,
+            step: None,
         })
     }
 
@@ -68,10 +71,14 @@ impl SimDevice {
     pub fn step(&mut self, force: &Vector, dt: f64, substeps: usize) {
         let n = substeps.max(1);
         let h = dt / n as f64;
+        let step = match self.step {
+            Some(s) if s.h == h => s,
+            _ => LinearStep::new(self.params.mass, self.params.damping, h),
+        };
+        self.step = Some(step);
         for _ in 0..n {
             let f = force - self.friction(force);
-            let (dx, v) =
-                exact_linear_step(self.params.mass, self.params.damping, &self.velocity, &f, h);
+            let (dx, v) = step.apply(&self.velocity, &f);
             if self.params.coulomb_friction > 0.0 && v.dot(&self.velocity) < 0.0 {
                 // Friction cannot reverse the motion within a sub-step: stop instead.
                 self.position += dx * 0.5;
@@ -101,23 +108,90 @@ impl SimDevice {
 
 /// Exact displacement and final velocity of `m v̇ = f − b v` over `h`, for constant `f`.
 pub fn exact_linear_step(m: f64, b: f64, v0: &Vector, f: &Vector, h: f64) -> (Vector, Vector) {
-    let u = b * h / m;
-    if u < 1e-6 {
-        // Series in u avoids cancellation when the damping is negligible.
-        let dv = (f - v0 * b) * (h / m);
-        let v = v0 + dv * (1.0 - 0.5 * u);
-        let dx = v0 * h + (f - v0 * b) * (h * h / (2.0 * m)) * (1.0 - u / 3.0);
-        return (dx, v);
+    LinearStep::new(m, b, h).apply(v0, f)
+}
+
+/// The scalar coefficients of [`exact_linear_step`] for one mass, damping and step: worked
+/// out once (an `expm1` and a few divisions) and applied each sub-step, with the same
+/// arithmetic, so the step is the same to the bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearStep {
+    /// The step, s.
+    pub h: f64,
+    coefficients: Coefficients,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Coefficients {
+    /// `b h / m < 1e-6`: the series in `u`, which avoids cancellation when the damping is
+    /// negligible.
+    Series {
+        b: f64,
+        h_over_m: f64,
+        v_factor: f64,
+        half_h2_over_m: f64,
+        x_factor: f64,
+    },
+    /// Written without the terminal velocity f/b, which is huge for light damping and
+    /// cancels: 1 − e^{−u} by expm1, and u − (1 − e^{−u}) by its series for small u.
+    Exact {
+        v_from_v: f64,
+        v_from_f: f64,
+        x_from_v: f64,
+        x_from_f: f64,
+    },
+}
+
+impl LinearStep {
+    /// The coefficients for mass `m`, damping `b` and step `h`.
+    pub fn new(m: f64, b: f64, h: f64) -> Self {
+        let u = b * h / m;
+        let coefficients = if u < 1e-6 {
+            Coefficients::Series {
+                b,
+                h_over_m: h / m,
+                v_factor: 1.0 - 0.5 * u,
+                half_h2_over_m: h * h / (2.0 * m),
+                x_factor: 1.0 - u / 3.0,
+            }
+        } else {
+            let gone = -(-u).exp_m1();
+            let excess = if u < 1e-3 {
+                u * u * (0.5 - u * (1.0 / 6.0 - u * (1.0 / 24.0 - u / 120.0)))
+            } else {
+                u - gone
+            };
+            Coefficients::Exact {
+                v_from_v: 1.0 - gone,
+                v_from_f: gone / b,
+                x_from_v: m / b * gone,
+                x_from_f: m / (b * b) * excess,
+            }
+        };
+        Self { h, coefficients }
     }
-    // Written without the terminal velocity f/b, which is huge for light damping and
-    // cancels: 1 − e^{−u} by expm1, and u − (1 − e^{−u}) by its series for small u.
-    let gone = -(-u).exp_m1();
-    let excess = if u < 1e-3 {
-        u * u * (0.5 - u * (1.0 / 6.0 - u * (1.0 / 24.0 - u / 120.0)))
-    } else {
-        u - gone
-    };
-    let v = v0 * (1.0 - gone) + f * (gone / b);
-    let dx = v0 * (m / b * gone) + f * (m / (b * b) * excess);
-    (dx, v)
+
+    /// Displacement and final velocity from velocity `v0` under the constant force `f`.
+    pub fn apply(&self, v0: &Vector, f: &Vector) -> (Vector, Vector) {
+        match self.coefficients {
+            Coefficients::Series {
+                b,
+                h_over_m,
+                v_factor,
+                half_h2_over_m,
+                x_factor,
+            } => {
+                let dv = (f - v0 * b) * h_over_m;
+                let v = v0 + dv * v_factor;
+                let dx = v0 * self.h + (f - v0 * b) * half_h2_over_m * x_factor;
+                (dx, v)
+            }
+            Coefficients::Exact {
+                v_from_v,
+                v_from_f,
+                x_from_v,
+                x_from_f,
+            } => (v0 * x_from_v + f * x_from_f, v0 * v_from_v + f * v_from_f),
+        }
+    }
 }
