@@ -365,19 +365,6 @@ const FIXTURE_KEYS: [&str; 9] = [
     "k_delta_max",
     "speed_filter_hz",
 ];
-/// The fixture gains the freehand condition never reads: it has no fixture (only `k_c`
-/// shapes its field, which its metrics read).
-const GAINS_FREEHAND_IGNORES: [&str; 8] = [
-    "k_pf",
-    "f_push",
-    "k_v",
-    "k_sv",
-    "k_tau",
-    "k_delta_min",
-    "k_delta_max",
-    "speed_filter_hz",
-];
-
 /// True when `key` (bare, or `fixture.name`) is a fixture gain the freehand condition
 /// never reads, so that its trials are the same whatever the key's value.
 pub fn freehand_ignores(key: &str) -> bool {
@@ -385,7 +372,11 @@ pub fn freehand_ignores(key: &str) -> bool {
         Some((section, name)) => (section, name),
         None => (resolve_bare_key(key).unwrap_or(""), key),
     };
-    section == "fixture" && GAINS_FREEHAND_IGNORES.contains(&name)
+    // Freehand has no fixture: of the gains only `k_c` (which shapes the field its metrics
+    // read) and `field_at` apply to it.
+    section == "fixture"
+        && FIXTURE_KEYS.contains(&name)
+        && !vguide_sim::scenario::fixture_uses(vguide_sim::scenario::FixtureKind::None, name)
 }
 
 const COUPLING_KEYS: [&str; 4] = ["stiffness", "damping", "admittance", "coupling_damping"];

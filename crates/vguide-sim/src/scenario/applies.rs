@@ -33,6 +33,11 @@ fn fixture_keys(kind: FixtureKind) -> &'static [&'static str] {
     }
 }
 
+/// True when the fixture `kind` reads `[fixture]` key `key`.
+pub fn fixture_uses(kind: FixtureKind, key: &str) -> bool {
+    fixture_keys(kind).contains(&key)
+}
+
 fn input_keys(kind: InputKind) -> &'static [&'static str] {
     match kind {
         InputKind::None => &[],

@@ -9,6 +9,7 @@ use vguide_device::safety::SafetyTable;
 use crate::error::SimError;
 
 mod applies;
+pub use applies::fixture_uses;
 mod build;
 mod data;
 mod gravity;
