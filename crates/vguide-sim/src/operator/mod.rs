@@ -271,19 +271,18 @@ impl Operator {
         let l = self.path_length;
 
         // Where the hand is on the path, unwrapped across a closed path's seam.
-        let projection_s = s;
-        let mut ds = projection_s - self.last_s;
+        let mut ds = s - self.last_s;
         if self.closed {
             ds -= l * (ds / l).round();
         }
-        self.last_s = projection_s;
+        self.last_s = s;
         self.progress += ds;
         let v_t = v.dot(hand_tangent.as_ref());
 
         // Pass statistics: time and distance per bin. What the hand does now answers a cue
         // felt `τ_d` ago, so it is credited to where that cue was felt (feedback-error
         // learning): next time the correction comes early enough.
-        let bin = self.bin(projection_s - v_t.max(0.0) * p.reaction_delay);
+        let bin = self.bin(s - v_t.max(0.0) * p.reaction_delay);
         self.bin_time[bin] += dt;
         self.bin_distance[bin] += ds.max(0.0);
 
