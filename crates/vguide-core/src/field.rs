@@ -149,13 +149,19 @@ impl GuidanceField {
             Unit::new_unchecked(raw / norm)
         };
         let push_factor = self.end_factor(s);
+        // A guide recorded as one table of samples has a speed entry per vertex: the
+        // segment the projection found is where the speed table's lookup starts.
+        let mut speed_hint = match projection.locator {
+            crate::path::Locator::Segment(i) => i,
+            _ => usize::MAX,
+        };
         FieldSample {
             s,
             nearest: projection.point,
             tangent,
             correction,
             direction,
-            desired_speed: self.speed.at(s) * push_factor,
+            desired_speed: self.speed.at_hinted(s, &mut speed_hint) * push_factor,
             push_factor,
         }
     }

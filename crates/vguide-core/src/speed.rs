@@ -163,6 +163,14 @@ impl SpeedProfile {
 
     /// The desired speed at arclength `s`, m/s.
     pub fn at(&self, s: f64) -> f64 {
+        let mut hint = usize::MAX;
+        self.at_hinted(s, &mut hint)
+    }
+
+    /// [`SpeedProfile::at`], with a recorded table searched from entry `*hint` (any value
+    /// gives the same speed; `usize::MAX` starts where an evenly sampled table would hold
+    /// `s`). `*hint` is left at the entry found, for the next query nearby.
+    pub fn at_hinted(&self, s: f64, hint: &mut usize) -> f64 {
         match self {
             Self::Constant { speed } => *speed,
             Self::Sinusoid {
@@ -173,9 +181,15 @@ impl SpeedProfile {
                 length,
             } => (mean + amplitude * (TAU * cycles * s / length + phase).cos()).max(0.0),
             Self::Table { s: ss, v } => {
-                // Recorded profiles are sampled nearly evenly: start where `s` would be.
-                let guess = crate::lookup::even_guess(ss, s);
+                // Recorded profiles are sampled nearly evenly: without a hint, start where
+                // `s` would be.
+                let guess = if *hint == usize::MAX {
+                    crate::lookup::even_guess(ss, s)
+                } else {
+                    *hint
+                };
                 let i = crate::lookup::partition_from(ss, guess, s);
+                *hint = i.saturating_sub(1);
                 if i == 0 {
                     v[0]
                 } else if i == ss.len() {

@@ -65,6 +65,9 @@ const MAX_WINDOW_SLIDES: usize = 4;
 pub struct Tracker {
     config: TrackingConfig,
     s: Option<f64>,
+    /// Where the last projection landed: where the next window's lookups start. It
+    /// changes no answer, only how fast it is found.
+    near: Locator,
     reacquisitions: u64,
     lost_ticks: u32,
 }
@@ -76,6 +79,7 @@ impl Tracker {
         Ok(Self {
             config,
             s: None,
+            near: Locator::None,
             reacquisitions: 0,
             lost_ticks: 0,
         })
@@ -108,6 +112,7 @@ impl Tracker {
     pub fn follow(&mut self, before: &Tracker, after: &Tracker) {
         debug_assert!(self.in_step_with(before));
         self.s = after.s;
+        self.near = after.near;
         self.lost_ticks = after.lost_ticks;
         self.reacquisitions += after.reacquisitions - before.reacquisitions;
     }
@@ -115,6 +120,7 @@ impl Tracker {
     /// Forgets the path; the next update acquires it globally.
     pub fn reset(&mut self) {
         self.s = None;
+        self.near = Locator::None;
         self.lost_ticks = 0;
     }
 
@@ -127,6 +133,7 @@ impl Tracker {
         };
         p.s = path.wrap(p.s);
         self.s = Some(p.s);
+        self.near = p.locator;
         p
     }
 
@@ -139,13 +146,14 @@ impl Tracker {
             at_window_edge: true,
             locator: Locator::None,
         };
+        let mut near = self.near;
         for _ in 0..=MAX_WINDOW_SLIDES {
-            let (lo, hi) = path.tracking_window(centre, self.config.window_m);
-            p = path.nearest_in_range(x, lo, hi);
+            p = path.nearest_in_window(x, centre, self.config.window_m, near);
             if !p.at_window_edge {
                 break;
             }
             centre = p.s;
+            near = p.locator;
         }
         if p.at_window_edge {
             // Out of the window's reach even after sliding: the tool has truly left.

@@ -2,6 +2,7 @@
 //! brute force, windowed against global, rejection of degenerate input.
 
 use proptest::prelude::*;
+use vguide_core::path::Locator;
 use vguide_core::prelude::*;
 
 /// Nearest point by dense sampling: an independent, slow reference.
@@ -142,6 +143,56 @@ proptest! {
             prop_assert_eq!(tangent, path.tangent(p.s + step[0]));
             x += Vector::from(step);
         }
+    }
+
+    /// The tracker's window search starts its lookups at the last projection's locator;
+    /// whatever that locator says (right, stale or none), the answer is bit for bit the
+    /// search of `tracking_window` by `nearest_in_range`.
+    #[test]
+    fn window_search_from_any_locator_is_the_range_search(
+        which in 0usize..5,
+        start in 0.0f64..1.0,
+        step in prop::array::uniform3(-0.004f64..0.004),
+        offset in prop::array::uniform3(-0.01f64..0.01),
+        stale in 0usize..1_000_000,
+    ) {
+        let path = &shapes()[which];
+        let w = TrackingConfig::default().window_m;
+        let mut s = start * path.length();
+        let mut x = path.point(s) + Vector::from(offset);
+        let mut last = path.nearest(&x);
+        for k in 0..60 {
+            let (lo, hi) = path.tracking_window(s, w);
+            let range = path.nearest_in_range(&x, lo, hi);
+            let stale = Locator::Segment(stale.wrapping_mul(k + 1) % 2048);
+            for near in [last.locator, Locator::None, stale] {
+                prop_assert_eq!(path.nearest_in_window(&x, s, w, near), range, "{:?}", near);
+            }
+            last = range;
+            s = path.wrap(range.s);
+            x += Vector::from(step);
+        }
+    }
+
+    /// A speed table looked up from any hint gives the speed of the plain lookup, and
+    /// leaves the hint at the entry that starts the interval holding `s`.
+    #[test]
+    fn a_speed_table_from_any_hint_is_the_plain_lookup(
+        steps in prop::collection::vec(1e-4f64..0.01, 2..300),
+        query in -0.1f64..1.5,
+        hint in 0usize..400,
+    ) {
+        let mut ss = vec![0.0];
+        for d in &steps {
+            ss.push(ss[ss.len() - 1] + d);
+        }
+        let v: Vec<f64> = (0..ss.len()).map(|i| 0.05 + 0.01 * (i as f64).sin()).collect();
+        let table = SpeedProfile::table(ss.clone(), v).unwrap();
+        let s = query * ss[ss.len() - 1];
+        let mut h = hint;
+        prop_assert_eq!(table.at_hinted(s, &mut h).to_bits(), table.at(s).to_bits());
+        let expected = ss.partition_point(|&c| c <= s).saturating_sub(1);
+        prop_assert_eq!(h, expected);
     }
 
     #[test]

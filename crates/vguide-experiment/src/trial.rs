@@ -157,6 +157,8 @@ pub fn run_trial(
     let max_ticks = (setup.timeout / dt).ceil() as usize;
     let mut m = Measures::default();
     let (mut ticks, mut completed, mut faulted) = (0usize, false, false);
+    // Where the target speed's last lookup landed: the next starts there.
+    let mut target_hint = usize::MAX;
     while ticks < max_ticks {
         let master = MasterSample {
             position: scenario.device.position(),
@@ -186,7 +188,9 @@ pub fn run_trial(
         ticks += 1;
 
         let progress = operator.progress();
-        let v_d = setup.target.at(path.wrap(progress));
+        let v_d = setup
+            .target
+            .at_hinted(path.wrap(progress), &mut target_hint);
         let speed = master.velocity.norm();
         m.push(progress, speed, v_d, out.field.correction.norm());
         if let Some(buf) = trace.as_deref_mut() {

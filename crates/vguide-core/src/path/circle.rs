@@ -123,10 +123,13 @@ impl Curve for Circle {
         let r = x - self.center;
         let (u, v) = (r.dot(&self.e1), r.dot(&self.e2));
         // At the axis every point is equally near; angle 0 is as good as any.
-        let th = if u.hypot(v) < 1e-15 {
+        let th = if u * u + v * v < 1e-30 {
             0.0
         } else {
-            v.atan2(u).rem_euclid(TAU)
+            // `atan2` lies in [−π, π], where this is exactly `rem_euclid(TAU)` without
+            // its `fmod`.
+            let th = v.atan2(u);
+            if th < 0.0 { th + TAU } else { th }
         };
         let s = self.wrap(th * self.radius);
         let (cos, sin) = self.angle(s);

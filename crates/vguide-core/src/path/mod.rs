@@ -97,10 +97,25 @@ pub trait Curve {
         (s - half_width_m, s + half_width_m)
     }
 
+    /// The nearest point to `x` in the tracking window around `s`: exactly
+    /// `nearest_in_range(x, lo, hi)` with `(lo, hi) = tracking_window(s, half_width_m)`.
+    /// `near` is the [`Locator`] of the last projection near `s`; a polyline starts its
+    /// lookups there (the answer is the same for any `near`).
+    fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
+        let _ = near;
+        let (lo, hi) = self.tracking_window(s, half_width_m);
+        self.nearest_in_range(x, lo, hi)
+    }
+
     /// Wraps (closed) or clamps (open) an arclength into the curve's range.
     fn wrap(&self, s: f64) -> f64 {
         let l = self.length();
         if self.is_closed() {
+            // Already in range (the usual case at servo rate): `rem_euclid` would return
+            // `s` itself, so skip its `fmod`.
+            if (0.0..l).contains(&s) {
+                return s;
+            }
             let w = s.rem_euclid(l);
             // rem_euclid can return exactly l for tiny negative inputs.
             if w >= l { 0.0 } else { w }
@@ -161,6 +176,9 @@ impl Curve for Path {
     }
     fn tracking_window(&self, s: f64, half_width_m: f64) -> (f64, f64) {
         dispatch!(self, p => p.tracking_window(s, half_width_m))
+    }
+    fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
+        dispatch!(self, p => p.nearest_in_window(x, s, half_width_m, near))
     }
 }
 

@@ -222,25 +222,31 @@ impl Polyline {
 
     /// Index of the segment containing the (wrapped or clamped) arclength `s`.
     pub fn segment_at(&self, s: f64) -> usize {
+        let i = self.segment_near(s, self.segment_hint.load(Ordering::Relaxed));
+        self.segment_hint.store(i, Ordering::Relaxed);
+        i
+    }
+
+    /// [`Polyline::segment_at`] searched from segment `guess` (any value gives the same
+    /// answer; a good one, a few steps). Leaves the shared hint alone.
+    fn segment_near(&self, s: f64, guess: usize) -> usize {
         let s = self.wrap(s);
         let last = self.segment_count() - 1;
         let contains = |i: usize| {
             (self.cumulative_s[i] <= s || i == 0) && (s < self.cumulative_s[i + 1] || i == last)
         };
-        let hint = self.segment_hint.load(Ordering::Relaxed).min(last);
-        let near = [hint, hint.saturating_sub(1), (hint + 1).min(last)];
-        let i = match near.into_iter().find(|&i| contains(i)) {
+        let guess = guess.min(last);
+        let near = [guess, guess.saturating_sub(1), (guess + 1).min(last)];
+        match near.into_iter().find(|&i| contains(i)) {
             Some(i) => i,
             None => {
-                // Gallop from the hint: the same partition point as a search of the
-                // whole table, found in a few steps when `s` is near the last answer.
-                crate::lookup::partition_from(&self.cumulative_s, hint, s)
+                // Gallop from the guess: the same partition point as a search of the
+                // whole table, found in a few steps when `s` is near the guess.
+                crate::lookup::partition_from(&self.cumulative_s, guess, s)
                     .saturating_sub(1)
                     .min(last)
             }
-        };
-        self.segment_hint.store(i, Ordering::Relaxed);
-        i
+        }
     }
 
     /// The point at (wrapped) arclength `s` on segment `i`.
@@ -331,22 +337,53 @@ impl Curve for Polyline {
         }
     }
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
-        match self.search {
-            WindowSearch::Blocks => self.nearest_in_range_by_blocks(x, s_lo, s_hi),
-            WindowSearch::Scan => self.nearest_in_range_by_scan(x, s_lo, s_hi),
-        }
+        let guess = self.segment_hint.load(Ordering::Relaxed);
+        self.nearest_in_range_near(x, (s_lo, s_hi), guess)
     }
     fn tracking_window(&self, s: f64, half_width_m: f64) -> (f64, f64) {
+        let (lo, hi, _) =
+            self.window_near(s, half_width_m, self.segment_hint.load(Ordering::Relaxed));
+        (lo, hi)
+    }
+    fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
+        let guess = match near {
+            Locator::Segment(i) => i,
+            _ => self.segment_hint.load(Ordering::Relaxed),
+        };
+        let (lo, hi, lo_guess) = self.window_near(s, half_width_m, guess);
+        self.nearest_in_range_near(x, (lo, hi), lo_guess)
+    }
+}
+
+impl Polyline {
+    /// [`Curve::tracking_window`], with `s`'s segment searched from `guess`; also returns
+    /// a guess for the segment at the window's start (exact when the segment bound
+    /// [`MAX_WINDOW_SEGMENTS`] sets it).
+    fn window_near(&self, s: f64, half_width_m: f64, guess: usize) -> (f64, f64, usize) {
         let m = self.segment_count() as isize;
         let lap = if self.closed {
             (s / self.length()).floor()
         } else {
             0.0
         };
-        let k = self.segment_at(s - lap * self.length()) as isize + lap as isize * m;
+        let k = self.segment_near(s - lap * self.length(), guess) as isize + lap as isize * m;
         let w = MAX_WINDOW_SEGMENTS as isize;
         let lo = (s - half_width_m).max(self.vertex_s(k - w));
         let hi = (s + half_width_m).min(self.vertex_s(k + w + 1));
-        (lo, hi)
+        let lo_guess = if self.closed {
+            (k - w).rem_euclid(m)
+        } else {
+            (k - w).clamp(0, m - 1)
+        };
+        (lo, hi, lo_guess as usize)
+    }
+
+    /// [`Curve::nearest_in_range`] with the segment at the range's start searched from
+    /// `guess` (the answer is the same for any guess).
+    fn nearest_in_range_near(&self, x: &Point, range: (f64, f64), guess: usize) -> Projection {
+        match self.search {
+            WindowSearch::Blocks => self.nearest_by_blocks_near(x, range, guess),
+            WindowSearch::Scan => self.nearest_by_scan_near(x, range, guess),
+        }
     }
 }

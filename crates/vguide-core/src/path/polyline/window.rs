@@ -2,8 +2,15 @@
 //! (the reference), and the search by blocks bounded by capsules that finds the same
 //! segment with a fraction of the projections (`super::super::blocks`).
 
+use std::sync::atomic::Ordering;
+
+use arrayvec::ArrayVec;
+
 use super::super::blocks::{BLOCK_SEGMENTS, MAX_RUNS, Run, may_hold};
 use super::{Curve, Locator, Point, Polyline, Projection};
+
+/// The runs of one windowed search, on the stack and never initialised beyond those used.
+type Runs = ArrayVec<Run, MAX_RUNS>;
 
 /// The nearest point found so far in a windowed search.
 struct Best {
@@ -37,10 +44,22 @@ impl Polyline {
     /// range in turn: the reference the block search is tested and benchmarked against
     /// (and its fallback for ranges of more than a few hundred segments).
     pub fn nearest_in_range_by_scan(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        let guess = self.segment_hint.load(Ordering::Relaxed);
+        self.nearest_by_scan_near(x, (s_lo, s_hi), guess)
+    }
+
+    /// [`Polyline::nearest_in_range_by_scan`], the range's first segment searched from
+    /// `guess`.
+    pub(super) fn nearest_by_scan_near(
+        &self,
+        x: &Point,
+        (s_lo, s_hi): (f64, f64),
+        guess: usize,
+    ) -> Projection {
         let (lo, hi, lap_offset) = self.clip_range(s_lo, s_hi);
         let m = self.segment_count();
         // Walk the segments from the one holding `lo`, keeping the unwrapped start `s0`.
-        let mut i = self.segment_at(lo - lap_offset);
+        let mut i = self.segment_near(lo - lap_offset, guess);
         let mut s0 = self.cumulative_s[i] + lap_offset;
         let mut best = (f64::INFINITY, lo, Point::origin(), i);
         loop {
@@ -103,18 +122,20 @@ impl Polyline {
         }
     }
 
-    /// The segments of `[lo, hi]` in order, as runs within blocks with each block's bound
-    /// for `x`; `None` when they need more than [`MAX_RUNS`] runs.
+    /// The segments of `[lo, hi]` in order (the first searched from `guess`), as runs
+    /// within blocks with each block's bound for `x`; `None` when they need more than
+    /// [`MAX_RUNS`] runs.
     fn runs_in_range(
         &self,
         x: &Point,
         (lo, hi, lap_offset): (f64, f64, f64),
-        runs: &mut [Run; MAX_RUNS],
-    ) -> Option<usize> {
+        guess: usize,
+    ) -> Option<Runs> {
         let m = self.segment_count();
-        let mut i = self.segment_at(lo - lap_offset);
+        let mut runs = Runs::new();
+        let mut i = self.segment_near(lo - lap_offset, guess);
         let mut offset = lap_offset;
-        let (mut n, mut order) = (0, 0);
+        let mut order = 0;
         loop {
             let block = i / BLOCK_SEGMENTS;
             let block_end = ((block + 1) * BLOCK_SEGMENTS).min(m);
@@ -129,34 +150,31 @@ impl Polyline {
                 }
                 count
             };
-            if n == MAX_RUNS {
-                return None;
-            }
             let (chord_d2, radius) = self.blocks.chord_distance(block, x);
-            runs[n] = Run {
+            runs.try_push(Run {
                 segment: i,
                 count,
                 offset,
                 order,
                 chord_d2,
                 radius,
-            };
-            n += 1;
+            })
+            .ok()?;
             order += count;
             let next = i + count;
             if next < block_end {
-                return Some(n);
+                return Some(runs);
             }
             let next_start = self.cumulative_s[next] + offset;
             if next == m {
                 if !self.closed {
-                    return Some(n);
+                    return Some(runs);
                 }
                 offset += self.length();
             }
             i = next % m;
             if next_start >= hi {
-                return Some(n);
+                return Some(runs);
             }
         }
     }
@@ -189,13 +207,24 @@ impl Polyline {
     /// segment's start is read from the cumulative table rather than summed along the
     /// window.
     pub fn nearest_in_range_by_blocks(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        let guess = self.segment_hint.load(Ordering::Relaxed);
+        self.nearest_by_blocks_near(x, (s_lo, s_hi), guess)
+    }
+
+    /// [`Polyline::nearest_in_range_by_blocks`], the range's first segment searched from
+    /// `guess`.
+    pub(super) fn nearest_by_blocks_near(
+        &self,
+        x: &Point,
+        (s_lo, s_hi): (f64, f64),
+        guess: usize,
+    ) -> Projection {
         let range = self.clip_range(s_lo, s_hi);
         let (lo, hi, _) = range;
-        let mut runs = [Run::default(); MAX_RUNS];
-        let Some(n) = self.runs_in_range(x, range, &mut runs) else {
-            return self.nearest_in_range_by_scan(x, s_lo, s_hi);
+        let Some(runs) = self.runs_in_range(x, range, guess) else {
+            return self.nearest_by_scan_near(x, (s_lo, s_hi), guess);
         };
-        let runs = &runs[..n];
+        let n = runs.len();
         // The block nearest by its bound first, for a close first answer; then every other
         // in order, skipped when its bound is beyond the best so far.
         let first = (0..n)
