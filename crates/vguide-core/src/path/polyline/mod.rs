@@ -370,12 +370,28 @@ impl Polyline {
         let w = MAX_WINDOW_SEGMENTS as isize;
         let lo = (s - half_width_m).max(self.vertex_s(k - w));
         let hi = (s + half_width_m).min(self.vertex_s(k + w + 1));
-        let lo_guess = if self.closed {
-            (k - w).rem_euclid(m)
+        (lo, hi, self.window_start_guess(k, lo))
+    }
+
+    /// A guess for the segment holding the window start `lo` behind segment `k`
+    /// (unwrapped): `k − 32` when the segment bound set `lo`, otherwise interpolated
+    /// between there and `k` by arclength (exact for even sampling).
+    fn window_start_guess(&self, k: isize, lo: f64) -> usize {
+        let m = self.segment_count() as isize;
+        let w = MAX_WINDOW_SEGMENTS as isize;
+        let first = if self.closed { k - w } else { (k - w).max(0) };
+        let base = self.vertex_s(first);
+        let index = if lo > base && k > first {
+            let fraction = ((lo - base) / (self.vertex_s(k) - base)).clamp(0.0, 1.0);
+            first + (fraction * (k - first) as f64) as isize
         } else {
-            (k - w).clamp(0, m - 1)
+            first
         };
-        (lo, hi, lo_guess as usize)
+        if self.closed {
+            index.rem_euclid(m) as usize
+        } else {
+            index.clamp(0, m - 1) as usize
+        }
     }
 
     /// [`Curve::nearest_in_range`] with the segment at the range's start searched from

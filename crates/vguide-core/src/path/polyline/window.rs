@@ -123,16 +123,17 @@ impl Polyline {
     }
 
     /// The segments of `[lo, hi]` in order (the first searched from `guess`), as runs
-    /// within blocks with each block's bound for `x`; `None` when they need more than
-    /// [`MAX_RUNS`] runs.
+    /// within blocks with each block's bound for `x`, pushed onto the empty `runs` (filled
+    /// in place: returned by value, the array would be copied); `None` when they need more
+    /// than [`MAX_RUNS`] runs.
     fn runs_in_range(
         &self,
         x: &Point,
         (lo, hi, lap_offset): (f64, f64, f64),
         guess: usize,
-    ) -> Option<Runs> {
+        runs: &mut Runs,
+    ) -> Option<()> {
         let m = self.segment_count();
-        let mut runs = Runs::new();
         let mut i = self.segment_near(lo - lap_offset, guess);
         let mut offset = lap_offset;
         let mut order = 0;
@@ -163,18 +164,18 @@ impl Polyline {
             order += count;
             let next = i + count;
             if next < block_end {
-                return Some(runs);
+                return Some(());
             }
             let next_start = self.cumulative_s[next] + offset;
             if next == m {
                 if !self.closed {
-                    return Some(runs);
+                    return Some(());
                 }
                 offset += self.length();
             }
             i = next % m;
             if next_start >= hi {
-                return Some(runs);
+                return Some(());
             }
         }
     }
@@ -221,9 +222,10 @@ impl Polyline {
     ) -> Projection {
         let range = self.clip_range(s_lo, s_hi);
         let (lo, hi, _) = range;
-        let Some(runs) = self.runs_in_range(x, range, guess) else {
+        let mut runs = Runs::new();
+        if self.runs_in_range(x, range, guess, &mut runs).is_none() {
             return self.nearest_by_scan_near(x, (s_lo, s_hi), guess);
-        };
+        }
         let n = runs.len();
         // The block nearest by its bound first, for a close first answer; then every other
         // in order, skipped when its bound is beyond the best so far.
