@@ -34,42 +34,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-const HD_SUCCESS: u32 = 0;
-const HD_INVALID_ENUM: u32 = 0x0100;
-const HD_INVALID_VALUE: u32 = 0x0101;
-const HD_BAD_HANDLE: u32 = 0x0104;
-const HD_WARM_MOTORS: u32 = 0x0200;
-const HD_EXCEEDED_MAX_FORCE: u32 = 0x0201;
-const HD_EXCEEDED_MAX_FORCE_IMPULSE: u32 = 0x0202;
-const HD_EXCEEDED_MAX_VELOCITY: u32 = 0x0203;
-const HD_FORCE_ERROR: u32 = 0x0204;
-const HD_DEVICE_FAULT: u32 = 0x0300;
-const HD_DEVICE_ALREADY_INITIATED: u32 = 0x0301;
-const HD_COMM_ERROR: u32 = 0x0302;
-const HD_COMM_CONFIG_ERROR: u32 = 0x0303;
-const HD_TIMER_ERROR: u32 = 0x0304;
-const HD_ILLEGAL_BEGIN: u32 = 0x0400;
-const HD_ILLEGAL_END: u32 = 0x0401;
-const HD_FRAME_ERROR: u32 = 0x0402;
-
-const HD_INVALID_HANDLE: u32 = 0xFFFF_FFFF;
-/// Not an HD code: the injected "position reads NaN from now on".
-const FAKE_NAN_POSITION: u32 = 0xFFFF_0001;
-const HD_CALLBACK_DONE: u32 = 0;
-
-const HD_CURRENT_BUTTONS: u32 = 0x2000;
-const HD_CURRENT_POSITION: u32 = 0x2050;
-const HD_CURRENT_VELOCITY: u32 = 0x2051;
-const HD_CURRENT_FORCE: u32 = 0x2700;
-const HD_UPDATE_RATE: u32 = 0x2600;
-const HD_INSTANTANEOUS_UPDATE_RATE: u32 = 0x2601;
-const HD_NOMINAL_MAX_FORCE: u32 = 0x2603;
-const HD_NOMINAL_MAX_CONTINUOUS_FORCE: u32 = 0x2604;
-const HD_MAX_WORKSPACE_DIMENSIONS: u32 = 0x2550;
-const HD_USABLE_WORKSPACE_DIMENSIONS: u32 = 0x2551;
-const HD_DEVICE_MODEL_TYPE: u32 = 0x2501;
-const HD_DEVICE_SERIAL_NUMBER: u32 = 0x2504;
-const HD_FORCE_OUTPUT: u32 = 0x4000;
+mod codes;
+use codes::*;
 
 const MAX_FORCE_N: f64 = 3.3;
 const CONTINUOUS_FORCE_N: f64 = 0.88;
@@ -159,22 +125,6 @@ static SCHEDULER: Mutex<Option<(Arc<AtomicBool>, JoinHandle<()>)>> = Mutex::new(
 
 fn state() -> MutexGuard<'static, State> {
     STATE.lock().unwrap_or_else(|p| p.into_inner())
-}
-
-fn code_by_name(name: &str) -> Option<u32> {
-    Some(match name {
-        "HD_WARM_MOTORS" => HD_WARM_MOTORS,
-        "HD_EXCEEDED_MAX_FORCE" => HD_EXCEEDED_MAX_FORCE,
-        "HD_EXCEEDED_MAX_FORCE_IMPULSE" => HD_EXCEEDED_MAX_FORCE_IMPULSE,
-        "HD_EXCEEDED_MAX_VELOCITY" => HD_EXCEEDED_MAX_VELOCITY,
-        "HD_FORCE_ERROR" => HD_FORCE_ERROR,
-        "HD_DEVICE_FAULT" => HD_DEVICE_FAULT,
-        "HD_COMM_ERROR" => HD_COMM_ERROR,
-        "HD_COMM_CONFIG_ERROR" => HD_COMM_CONFIG_ERROR,
-        "HD_TIMER_ERROR" => HD_TIMER_ERROR,
-        "NAN_POSITION" => FAKE_NAN_POSITION,
-        _ => return None,
-    })
 }
 
 /// Advances the mass by `dt` under the applied force and the simulated hand.
