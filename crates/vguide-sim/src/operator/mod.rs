@@ -192,7 +192,12 @@ impl Operator {
 
     fn bin(&self, s: f64) -> usize {
         let s = if self.closed {
-            s.rem_euclid(self.path_length)
+            // In range already (`rem_euclid` would return `s` itself): skip its `fmod`.
+            if (0.0..self.path_length).contains(&s) {
+                s
+            } else {
+                s.rem_euclid(self.path_length)
+            }
         } else {
             s.clamp(0.0, self.path_length)
         };
@@ -330,7 +335,12 @@ impl Operator {
         // the path beyond what it expects at this speed.
         let resistance = -device_force.dot(hand_tangent.as_ref());
         self.cue[self.cue_head] = resistance - r0 - b_hat * v_t;
-        self.cue_head = (self.cue_head + 1) % self.cue.len();
+        // The ring's next slot, without an integer division.
+        self.cue_head = if self.cue_head + 1 == self.cue.len() {
+            0
+        } else {
+            self.cue_head + 1
+        };
         for (acc, x) in self
             .fit
             .iter_mut()

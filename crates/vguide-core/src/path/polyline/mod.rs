@@ -259,7 +259,12 @@ impl Polyline {
     fn tangent_in_segment(&self, i: usize, s: f64) -> Unit<Vector> {
         let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
         let u = ((s - self.cumulative_s[i]) / len).clamp(0.0, 1.0);
-        let j = (i + 1) % self.vertices.len();
+        // The segment's end vertex, wrapped without an integer division (`i + 1 <= n`).
+        let j = if i + 1 == self.vertices.len() {
+            0
+        } else {
+            i + 1
+        };
         let t = self.vertex_tangent[i] * (1.0 - u) + self.vertex_tangent[j] * u;
         let n = t.norm();
         if n < 1e-9 {
@@ -274,8 +279,8 @@ impl Polyline {
     fn vertex_s(&self, k: isize) -> f64 {
         let m = self.segment_count() as isize;
         if self.closed {
-            let laps = k.div_euclid(m);
-            self.cumulative_s[k.rem_euclid(m) as usize] + laps as f64 * self.length()
+            let (laps, index) = wrap_index(k, m);
+            self.cumulative_s[index] + laps as f64 * self.length()
         } else {
             self.cumulative_s[k.clamp(0, m) as usize]
         }
@@ -388,7 +393,7 @@ impl Polyline {
             first
         };
         if self.closed {
-            index.rem_euclid(m) as usize
+            wrap_index(index, m).1
         } else {
             index.clamp(0, m - 1) as usize
         }
@@ -400,6 +405,34 @@ impl Polyline {
         match self.search {
             WindowSearch::Blocks => self.nearest_by_blocks_near(x, range, guess),
             WindowSearch::Scan => self.nearest_by_scan_near(x, range, guess),
+        }
+    }
+}
+
+/// `(k.div_euclid(m), k.rem_euclid(m))` for a segment index `k` unwrapped around a closed
+/// polyline of `m` segments, without an integer division when `k` is within a lap of the
+/// range (as a tracking window's indices are).
+fn wrap_index(k: isize, m: isize) -> (isize, usize) {
+    if (0..m).contains(&k) {
+        (0, k as usize)
+    } else if (m..2 * m).contains(&k) {
+        (1, (k - m) as usize)
+    } else if (-m..0).contains(&k) {
+        (-1, (k + m) as usize)
+    } else {
+        (k.div_euclid(m), k.rem_euclid(m) as usize)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn wrap_index_is_div_and_rem_euclid(k in -10_000isize..10_000, m in 1isize..3000) {
+            let (laps, index) = super::wrap_index(k, m);
+            prop_assert_eq!((laps, index as isize), (k.div_euclid(m), k.rem_euclid(m)));
         }
     }
 }

@@ -173,7 +173,8 @@ impl Polyline {
                 }
                 offset += self.length();
             }
-            i = next % m;
+            // `next <= m`: wrap without an integer division.
+            i = if next == m { 0 } else { next };
             if next_start >= hi {
                 return Some(());
             }
