@@ -21,9 +21,8 @@ impl<D: HapticDevice, C: Clock> ServoLoop<D, C> {
         match outcome {
             Ok(report) => report,
             Err(_) => {
-                // Zero force first, before any bookkeeping; `finish` then commands it
-                // again, disables the device and releases the slave.
-                let _ = self.device.command_force(Vector::zeros());
+                // `finish` commands zero force first, then disables the device and releases
+                // the slave: one zero-force path for every end.
                 let fault = SafetyFault::Stopped {
                     why: "panic in the servo loop",
                 };
