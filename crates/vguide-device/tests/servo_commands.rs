@@ -21,6 +21,9 @@ struct Moving {
     reads: u64,
     error_every: Option<u64>,
     stalls: Vec<(u64, Duration)>,
+    /// How old each sample is when read, and the round trip the device reports.
+    lag: Duration,
+    round_trip: Option<Duration>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -65,11 +68,14 @@ impl HapticDevice for Moving {
             position: Point::new(0.05 * now.as_secs_f64(), 0.0, 0.0),
             velocity: None,
             buttons: 0,
-            timestamp: now,
+            timestamp: now.saturating_sub(self.lag),
         })
     }
     fn command_force(&mut self, _force_n: Vector) -> Result<(), Recoverable> {
         Ok(())
+    }
+    fn round_trip(&self) -> Option<Duration> {
+        self.round_trip
     }
 }
 
@@ -80,6 +86,8 @@ fn servo(error_every: Option<u64>) -> (ServoLoop<Moving, FakeClock>, FakeClock) 
         reads: 0,
         error_every,
         stalls: Vec::new(),
+        lag: Duration::ZERO,
+        round_trip: None,
     };
     let supervisor = Supervisor::new(SafetyConfig::default(), 1000.0, 3.3).unwrap();
     let controller = vguide_testkit::ControllerBuilder::line_x(1.0).build();
@@ -248,6 +256,26 @@ fn the_record_carries_the_period_and_compute_time_in_microseconds() {
     clock.advance(Duration::from_micros(1000));
     let third = s.tick();
     assert_eq!(third.compute_us, 7.0);
+}
+
+#[test]
+fn the_record_carries_the_sample_age_and_the_round_trip_in_microseconds() {
+    let (mut s, clock) = servo(None);
+    let first = s.tick();
+    assert!(
+        first.rtt_us.is_nan(),
+        "no round trip reported: NaN, not a number"
+    );
+    s.device.lag = Duration::from_micros(250);
+    s.device.round_trip = Some(Duration::from_micros(850));
+    clock.advance(Duration::from_millis(1));
+    let r = s.tick();
+    assert!(
+        (r.sample_age_us - 250.0).abs() < 1e-6,
+        "{}",
+        r.sample_age_us
+    );
+    assert!((r.rtt_us - 850.0).abs() < 1e-6, "{}", r.rtt_us);
 }
 
 #[test]
