@@ -169,29 +169,39 @@ velocity = [0.041, 0.0, 0.0]
 "#,
     )
     .unwrap();
+    // The instability grows from the sway at a rate set by the real ticks' lengths; on a
+    // loaded 2-core VM it had not yet grown enough to act in about one 2 s run in six. The
+    // subject here is what the log says once the controller acts, so a run in which it
+    // never needed to is run again (up to four runs), its forces still checked below.
     let log = dir.join("s.mcap");
-    let out = vguide()
-        .args(["run", "--unchecked", "--realtime", "off", "--duration", "2"])
-        .arg("--config")
-        .arg(&config)
-        .arg("--log")
-        .arg(&log)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{text}");
-    assert!(
-        text.contains("--unchecked: the sampled loop is unstable"),
-        "{text}"
-    );
-    let summary = vguide()
-        .args(["log", "summary"])
-        .arg(&log)
-        .output()
-        .unwrap();
-    let summary = String::from_utf8_lossy(&summary.stdout);
-    println!("{summary}");
+    let mut summary = String::new();
+    for _ in 0..4 {
+        let out = vguide()
+            .args(["run", "--unchecked", "--realtime", "off", "--duration", "2"])
+            .arg("--config")
+            .arg(&config)
+            .arg("--log")
+            .arg(&log)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{text}");
+        assert!(
+            text.contains("--unchecked: the sampled loop is unstable"),
+            "{text}"
+        );
+        let out = vguide()
+            .args(["log", "summary"])
+            .arg(&log)
+            .output()
+            .unwrap();
+        summary = String::from_utf8_lossy(&out.stdout).into_owned();
+        println!("{summary}");
+        if summary.contains("passivity controller acting") {
+            break;
+        }
+    }
     assert!(summary.contains("passivity controller acting"), "{summary}");
     let csv = dir.join("s.csv");
     assert!(
