@@ -1,7 +1,7 @@
-//! The windowed nearest point by blocks against the scan of every segment it replaces, on a
-//! 1e5-vertex closed guide and a tight open zigzag, along random trajectories that the
-//! tracker follows: the same point to 1e-12 m, and the brute-force nearest point of the
-//! window wherever that is unique.
+//! The windowed nearest point by blocks and by slopes against the scan of every segment
+//! they replace, on a 1e5-vertex closed guide and a tight open zigzag, along random
+//! trajectories that the tracker follows: the same point to 1e-12 m, and the brute-force
+//! nearest point of the window wherever that is unique.
 
 use std::sync::LazyLock;
 
@@ -53,6 +53,43 @@ fn brute(path: &Polyline, x: &Point, lo: f64, hi: f64) -> Option<(f64, f64)> {
     unique.then_some((s_best, d_best))
 }
 
+/// An open hairpin: 1 mm out along x, a U-turn of 50 µm radius, 1 mm back, in 5 µm
+/// segments, so that one ±32-segment window can hold both legs, or the turn and a leg.
+static HAIRPIN: LazyLock<Polyline> = LazyLock::new(|| {
+    let (leg, radius, h) = (0.001, 5e-5, 5e-6);
+    let mut vertices: Vec<Point> = (0..=(leg / h) as usize)
+        .map(|k| Point::new(k as f64 * h, 0.0, 0.0))
+        .collect();
+    let turn = (std::f64::consts::PI * radius / h) as usize;
+    vertices.extend((1..turn).map(|k| {
+        let th = std::f64::consts::PI * k as f64 / turn as f64;
+        Point::new(leg + radius * th.sin(), radius * (1.0 - th.cos()), 0.0)
+    }));
+    vertices.extend(
+        (0..=(leg / h) as usize).map(|k| Point::new(leg - k as f64 * h, 2.0 * radius, 0.0)),
+    );
+    Polyline::new(vertices, false).unwrap()
+});
+
+/// The windowed searches at `x` over `[lo, hi]` against the scan.
+fn agree(path: &Polyline, x: &Point, lo: f64, hi: f64) -> Result<(), TestCaseError> {
+    let scan = path.nearest_in_range_by_scan(x, lo, hi);
+    for (name, p) in [
+        ("blocks", path.nearest_in_range_by_blocks(x, lo, hi)),
+        ("slopes", path.nearest_in_range_by_slopes(x, lo, hi)),
+    ] {
+        prop_assert!(
+            (p.s - scan.s).abs() <= 1e-12,
+            "{name}: s {} against {}",
+            p.s,
+            scan.s
+        );
+        prop_assert!((p.distance - scan.distance).abs() <= 1e-15, "{name}");
+        prop_assert_eq!(p.at_window_edge, scan.at_window_edge, "{}", name);
+    }
+    Ok(())
+}
+
 fn follow(path: &Polyline, start: f64, offset: [f64; 3], speed: f64, wobble: f64, ticks: usize) {
     let curve: Path = path.clone().into();
     let mut tracker = Tracker::new(TrackingConfig::default()).unwrap();
@@ -63,17 +100,23 @@ fn follow(path: &Polyline, start: f64, offset: [f64; 3], speed: f64, wobble: f64
         let x = path.point(s) + Vector::new(offset[0], offset[1], offset[2]);
         if let Some(prev) = tracker.s() {
             let (lo, hi) = curve.tracking_window(prev, tracker.config().window_m);
-            let fast = path.nearest_in_range_by_blocks(&x, lo, hi);
             let scan = path.nearest_in_range_by_scan(&x, lo, hi);
-            assert!(
-                (fast.s - scan.s).abs() <= 1e-12,
-                "tick {k}: s {} against the scan's {}",
-                fast.s,
-                scan.s
-            );
-            assert!((fast.distance - scan.distance).abs() <= 1e-15, "tick {k}");
-            assert!((fast.point - scan.point).norm() <= 1e-12, "tick {k}");
-            assert_eq!(fast.at_window_edge, scan.at_window_edge, "tick {k}");
+            let blocks = path.nearest_in_range_by_blocks(&x, lo, hi);
+            let fast = path.nearest_in_range_by_slopes(&x, lo, hi);
+            for (name, p) in [("blocks", blocks), ("slopes", fast)] {
+                assert!(
+                    (p.s - scan.s).abs() <= 1e-12,
+                    "tick {k}: {name} s {} against the scan's {}",
+                    p.s,
+                    scan.s
+                );
+                assert!(
+                    (p.distance - scan.distance).abs() <= 1e-15,
+                    "tick {k}: {name}"
+                );
+                assert!((p.point - scan.point).norm() <= 1e-12, "tick {k}: {name}");
+                assert_eq!(p.at_window_edge, scan.at_window_edge, "tick {k}: {name}");
+            }
             if k % 7 == 0 {
                 if let Some((s_b, d_b)) = brute(path, &x, lo, hi) {
                     assert!(
@@ -96,7 +139,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
     #[test]
-    fn blocks_find_the_scans_point_on_a_1e5_vertex_guide(
+    fn blocks_and_slopes_find_the_scans_point_on_a_1e5_vertex_guide(
         start in 0.0f64..0.33,
         dx in -0.002f64..0.002, dy in -0.002f64..0.002, dz in -0.002f64..0.002,
         speed in -0.3f64..0.3,
@@ -106,7 +149,17 @@ proptest! {
     }
 
     #[test]
-    fn blocks_find_the_scans_point_on_a_tight_zigzag(
+    fn blocks_and_slopes_find_the_scans_point_anywhere_near_a_hairpin(
+        centre in 0.0f64..0.0022,
+        x in 0.0008f64..0.0012, y in -0.0001f64..0.0002, z in -0.00005f64..0.00005,
+    ) {
+        let step = HAIRPIN.length() / HAIRPIN.segment_count() as f64;
+        let (lo, hi) = (centre - 32.0 * step, centre + 32.0 * step);
+        agree(&HAIRPIN, &Point::new(x, y, z), lo, hi)?;
+    }
+
+    #[test]
+    fn blocks_and_slopes_find_the_scans_point_on_a_tight_zigzag(
         start in 0.0f64..0.09,
         dy in -0.004f64..0.004, dz in -0.003f64..0.003,
         speed in -0.2f64..0.2,

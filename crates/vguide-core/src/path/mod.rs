@@ -9,6 +9,7 @@ mod circle;
 mod helix;
 mod line;
 mod polyline;
+mod slopes;
 
 pub use circle::Circle;
 pub use helix::Helix;

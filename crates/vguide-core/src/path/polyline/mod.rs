@@ -6,8 +6,10 @@ use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::{Polyline as ParryPolyline, SegmentPointLocation};
 
 use super::blocks::Blocks;
+use super::slopes::SlopeBlocks;
 use super::{Curve, Locator, Point, Projection, Vector};
 
+mod slopes;
 mod window;
 use crate::error::{CoreError, CoreResult};
 
@@ -21,9 +23,14 @@ pub const MIN_SEGMENT_LENGTH_M: f64 = 1e-9;
 /// How a polyline searches a window of its segments for the nearest point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum WindowSearch {
-    /// Blocks of segments in order of a lower bound on their distance, stopping at the
-    /// first that cannot hold a closer point (the default).
+    /// The segments along which the distance surely falls (at the window's start) or
+    /// surely rises (at its end) are passed over, a block at a time, and the stretch
+    /// between them projected onto (the default; it answers by blocks where it cannot
+    /// decide).
     #[default]
+    Slopes,
+    /// Blocks of segments in order of a lower bound on their distance, stopping at the
+    /// first that cannot hold a closer point.
     Blocks,
     /// Every segment of the window in turn: the reference, kept for comparisons.
     Scan,
@@ -34,8 +41,8 @@ pub enum WindowSearch {
 /// The tangent is continuous: each vertex carries the normalised mean of its two segment
 /// directions, and the tangent is interpolated linearly across every segment (and
 /// renormalised), so the guidance force does not chatter at vertices. Global nearest-point
-/// queries use parry's bounding-volume hierarchy; windowed queries scan the segments in
-/// the window directly.
+/// queries use parry's bounding-volume hierarchy; windowed queries pass over the segments
+/// along which the distance surely falls or rises ([`WindowSearch`]).
 ///
 /// ```
 /// use vguide_core::path::{Curve, Point, Polyline};
@@ -54,9 +61,15 @@ pub struct Polyline {
     cumulative_s: Vec<f64>,
     segment_direction: Vec<Vector>,
     vertex_tangent: Vec<Vector>,
-    index: ParryPolyline,
+    /// Boxed: it is large, and read only by global queries (not every tick).
+    index: Box<ParryPolyline>,
     /// Segments in blocks with bounding capsules, for the windowed search.
     blocks: Blocks,
+    /// The same blocks with the cones of their directions, for the search by slopes.
+    slopes: SlopeBlocks,
+    /// The largest squared distance of a vertex from the origin, m²: the scale of the
+    /// rounding in a squared distance.
+    extent_squared: f64,
     /// Which windowed search `nearest_in_range` runs.
     search: WindowSearch,
     /// The segment the last arclength lookup landed in. Servo-rate queries move a little
@@ -75,6 +88,8 @@ impl Clone for Polyline {
             vertex_tangent: self.vertex_tangent.clone(),
             index: self.index.clone(),
             blocks: self.blocks.clone(),
+            slopes: self.slopes.clone(),
+            extent_squared: self.extent_squared,
             search: self.search,
             segment_hint: AtomicUsize::new(self.segment_hint.load(Ordering::Relaxed)),
         }
@@ -174,8 +189,13 @@ impl Polyline {
         let indices = (0..segments)
             .map(|i| [i as u32, ((i + 1) % n) as u32])
             .collect();
-        let index = ParryPolyline::new(parry_vertices, Some(indices));
+        let index = Box::new(ParryPolyline::new(parry_vertices, Some(indices)));
         let blocks = Blocks::new(&vertices, segments);
+        let slopes = SlopeBlocks::new(&vertices, &segment_direction);
+        let extent_squared = vertices
+            .iter()
+            .map(|v| v.coords.norm_squared())
+            .fold(0.0, f64::max);
         Ok(Self {
             vertices,
             closed,
@@ -184,7 +204,9 @@ impl Polyline {
             vertex_tangent,
             index,
             blocks,
-            search: WindowSearch::Blocks,
+            slopes,
+            extent_squared,
+            search: WindowSearch::Slopes,
             segment_hint: AtomicUsize::new(0),
         })
     }
@@ -403,6 +425,7 @@ impl Polyline {
     /// `guess` (the answer is the same for any guess).
     fn nearest_in_range_near(&self, x: &Point, range: (f64, f64), guess: usize) -> Projection {
         match self.search {
+            WindowSearch::Slopes => self.nearest_by_slopes_near(x, range, guess),
             WindowSearch::Blocks => self.nearest_by_blocks_near(x, range, guess),
             WindowSearch::Scan => self.nearest_by_scan_near(x, range, guess),
         }

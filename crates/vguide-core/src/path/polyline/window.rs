@@ -13,24 +13,31 @@ use super::{Curve, Locator, Point, Polyline, Projection};
 type Runs = ArrayVec<Run, MAX_RUNS>;
 
 /// The nearest point found so far in a windowed search.
-struct Best {
+pub(super) struct Best {
     /// Squared distance, m².
-    d2: f64,
+    pub(super) d2: f64,
     /// Position of its segment in the range's order.
-    order: usize,
+    pub(super) order: usize,
     /// Its arclength (unwrapped), m.
-    s: f64,
+    pub(super) s: f64,
     /// The point.
-    point: Point,
+    pub(super) point: Point,
     /// Its segment.
-    segment: usize,
+    pub(super) segment: usize,
 }
 
 impl Polyline {
     /// Nearest point on segment `i` (unwrapped start `s0`), restricted to `[lo, hi]`.
     /// Inlined into both searches: it is their inner loop.
     #[inline(always)]
-    fn project_on_segment(&self, x: &Point, i: usize, s0: f64, lo: f64, hi: f64) -> (f64, Point) {
+    pub(super) fn project_on_segment(
+        &self,
+        x: &Point,
+        i: usize,
+        s0: f64,
+        lo: f64,
+        hi: f64,
+    ) -> (f64, Point) {
         let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
         let t_min = (lo - s0).max(0.0);
         let t_max = (hi - s0).min(len);
@@ -86,7 +93,7 @@ impl Polyline {
 
     /// The range actually searched (an open path's clipped to `[0, L]`) and the unwrapped
     /// arclength of the lap it starts in.
-    fn clip_range(&self, s_lo: f64, s_hi: f64) -> (f64, f64, f64) {
+    pub(super) fn clip_range(&self, s_lo: f64, s_hi: f64) -> (f64, f64, f64) {
         let (lo, hi) = if self.closed {
             (s_lo, s_hi.max(s_lo))
         } else {
@@ -102,7 +109,7 @@ impl Polyline {
 
     /// The projection found in `[lo, hi]`, flagged when it sits on an edge of the range
     /// that is not an end of an open path.
-    fn projection_in_range(
+    pub(super) fn projection_in_range(
         &self,
         s: f64,
         point: Point,

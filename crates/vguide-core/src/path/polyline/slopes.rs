@@ -1,0 +1,299 @@
+//! A polyline's windowed nearest point by slopes (`super::super::slopes`): the segments at
+//! the window's start along which the distance surely falls, and those at its end along
+//! which it surely rises, are passed over; only the stretch between them, and one segment
+//! either side, is projected onto.
+//!
+//! Why the answer is the scan's: before the stretch the distance falls all the way to the
+//! stretch's first vertex, and after it rises all the way from its last, so no passed-over
+//! segment comes nearer than those vertices. The search checks that both lie farther than
+//! its answer by more than rounding (by a segment's length squared when the slopes hold);
+//! when they do not, or the window laps a closed path, it answers by blocks instead.
+
+use std::sync::atomic::Ordering;
+
+use super::super::blocks::BLOCK_SEGMENTS;
+use super::window::Best;
+use super::{Curve, Point, Polyline, Projection};
+
+/// How much farther than the answer the vertices bounding the projected stretch must be,
+/// relative to `d² + extent²`: far above the rounding of either squared distance.
+const TIE_MARGIN: f64 = 4e-15;
+
+/// A window's segments in order: position `q` is segment `first + q`, wrapped.
+#[derive(Debug, Clone, Copy)]
+struct WindowSegments {
+    first: usize,
+    count: usize,
+    /// Unwrapped arclength of the lap the window starts in, m.
+    lap_offset: f64,
+}
+
+impl Polyline {
+    /// The nearest point with `s` in `[s_lo, s_hi]`, by slopes: the same point as
+    /// [`Polyline::nearest_in_range_by_scan`] (ties go to the earliest in the range), from
+    /// a handful of projections and a test per block of the rest.
+    pub fn nearest_in_range_by_slopes(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
+        let guess = self.segment_hint.load(Ordering::Relaxed);
+        self.nearest_by_slopes_near(x, (s_lo, s_hi), guess)
+    }
+
+    /// [`Polyline::nearest_in_range_by_slopes`], the range's first segment searched from
+    /// `guess`.
+    pub(super) fn nearest_by_slopes_near(
+        &self,
+        x: &Point,
+        (s_lo, s_hi): (f64, f64),
+        guess: usize,
+    ) -> Projection {
+        let range = self.clip_range(s_lo, s_hi);
+        self.window_segments(range, guess)
+            .and_then(|window| self.nearest_between_slopes(x, (range.0, range.1), window))
+            .unwrap_or_else(|| self.nearest_by_blocks_near(x, (s_lo, s_hi), guess))
+    }
+
+    /// The segments of `[lo, hi]` (those starting below `hi`, the first always, as the scan
+    /// visits them); `None` when they would lap a closed path.
+    fn window_segments(
+        &self,
+        (lo, hi, lap_offset): (f64, f64, f64),
+        guess: usize,
+    ) -> Option<WindowSegments> {
+        let m = self.segment_count();
+        let first = self.segment_near(lo - lap_offset, guess);
+        let mut hi_in_lap = hi - lap_offset;
+        let next_lap = self.closed && hi_in_lap >= self.length();
+        if next_lap {
+            hi_in_lap -= self.length();
+        }
+        let hi_guess = super::wrap_index(
+            (first + 2 * super::MAX_WINDOW_SEGMENTS) as isize,
+            m as isize,
+        )
+        .1;
+        let last = self.segment_near(hi_in_lap, hi_guess);
+        let mut position = match (next_lap, last >= first) {
+            (false, true) => last - first,
+            (true, false) => last + m - first,
+            _ => return None,
+        };
+        let window = WindowSegments {
+            first,
+            count: 0,
+            lap_offset,
+        };
+        if position > 0 && self.segment_start(&window, position) >= hi {
+            position -= 1;
+        }
+        Some(WindowSegments {
+            count: position + 1,
+            ..window
+        })
+    }
+
+    /// Segment and unwrapped start of window position `q`.
+    #[inline(always)]
+    fn window_segment(&self, window: &WindowSegments, q: usize) -> (usize, f64) {
+        let i = window.first + q;
+        let m = self.segment_count();
+        if i >= m {
+            (
+                i - m,
+                self.cumulative_s[i - m] + window.lap_offset + self.length(),
+            )
+        } else {
+            (i, self.cumulative_s[i] + window.lap_offset)
+        }
+    }
+
+    /// Unwrapped start of window position `q`, m.
+    fn segment_start(&self, window: &WindowSegments, q: usize) -> f64 {
+        self.window_segment(window, q).1
+    }
+
+    /// Projects onto the stretch between the falling segments at the window's start and
+    /// the rising ones at its end (one more either side); `None` when a vertex bounding
+    /// the stretch is not clearly farther than the answer.
+    fn nearest_between_slopes(
+        &self,
+        x: &Point,
+        (lo, hi): (f64, f64),
+        window: WindowSegments,
+    ) -> Option<Projection> {
+        let falling = self.falling_prefix(x, &window);
+        let rising = self.rising_suffix(x, &window, falling);
+        let first = falling.saturating_sub(1);
+        let end = (rising + 1).min(window.count);
+        let mut best = Best {
+            d2: f64::INFINITY,
+            order: first,
+            s: lo,
+            point: Point::origin(),
+            segment: window.first,
+        };
+        for q in first..end {
+            let (i, s0) = self.window_segment(&window, q);
+            let (s, point) = self.project_on_segment(x, i, s0, lo, hi);
+            let d2 = (x - point).norm_squared();
+            if d2 < best.d2 {
+                best = Best {
+                    d2,
+                    order: q,
+                    s,
+                    point,
+                    segment: i,
+                };
+            }
+        }
+        let clear = best.d2 + TIE_MARGIN * (best.d2 + self.extent_squared);
+        let farther = |q: usize| {
+            let (i, _) = self.window_segment(&window, q);
+            (x - self.vertices[i]).norm_squared() > clear
+        };
+        if (first > 0 && !farther(first)) || (end < window.count && !farther(end)) {
+            return None;
+        }
+        Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
+    }
+
+    /// How many segments at the window's start the distance from `x` surely falls along.
+    fn falling_prefix(&self, x: &Point, window: &WindowSegments) -> usize {
+        let m = self.segment_count();
+        let mut q = 0;
+        while q < window.count {
+            let (i, _) = self.window_segment(window, q);
+            let block = i / BLOCK_SEGMENTS;
+            let n = (((block + 1) * BLOCK_SEGMENTS).min(m) - i).min(window.count - q);
+            let view = self.slopes.view(block, x);
+            if !self.slopes.block_falls(block, &view) {
+                for k in i..i + n {
+                    let a = self.slopes.along(k, &self.segment_direction[k], &view);
+                    if a - self.segment_length(k) <= view.margin() {
+                        return q + (k - i);
+                    }
+                }
+            }
+            q += n;
+        }
+        window.count
+    }
+
+    /// The first window position from which the distance from `x` surely rises along
+    /// every segment to the window's end, no lower than `floor`.
+    fn rising_suffix(&self, x: &Point, window: &WindowSegments, floor: usize) -> usize {
+        let mut q = window.count;
+        while q > floor {
+            let (i, _) = self.window_segment(window, q - 1);
+            let block = i / BLOCK_SEGMENTS;
+            let n = (i - block * BLOCK_SEGMENTS + 1).min(q - floor);
+            let view = self.slopes.view(block, x);
+            if !self.slopes.block_rises(block, &view) {
+                for k in 0..n {
+                    let j = i - k;
+                    let a = self.slopes.along(j, &self.segment_direction[j], &view);
+                    if a >= -view.margin() {
+                        return q - k;
+                    }
+                }
+            }
+            q -= n;
+        }
+        floor
+    }
+
+    /// Length of segment `i`, m.
+    #[inline(always)]
+    fn segment_length(&self, i: usize) -> f64 {
+        self.cumulative_s[i + 1] - self.cumulative_s[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::super::{Curve, Point, Vector};
+    use super::Polyline;
+
+    /// A closed wavy loop of `n` vertices (the benches' guide for `n = 1e5`).
+    fn wavy_loop(n: usize) -> Polyline {
+        let vertices = (0..n)
+            .map(|i| {
+                let th = std::f64::consts::TAU * i as f64 / n as f64;
+                let r = 0.05 + 0.005 * (7.0 * th).sin();
+                Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
+            })
+            .collect();
+        Polyline::new(vertices, true).unwrap()
+    }
+
+    /// Points up to 3 mm off a smooth dense guide: the slopes decide almost every window
+    /// themselves (no answer by blocks), projecting onto at most four segments, and agree
+    /// with the scan.
+    #[test]
+    fn on_a_smooth_guide_the_slopes_decide_from_a_few_projections() {
+        let path = wavy_loop(20_000);
+        let step = path.length() / path.segment_count() as f64;
+        let (mut decided, mut projected_most, trials) = (0, 0, 2000);
+        for k in 0..trials {
+            let s = path.length() * k as f64 / trials as f64;
+            let a = k as f64 * 0.7;
+            let x = path.point(s) + Vector::new(a.cos(), a.sin(), (1.3 * a).sin()) * 0.003;
+            let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
+            let range = path.clip_range(lo, hi);
+            let window = path
+                .window_segments(range, 0)
+                .expect("a window within one lap");
+            let falling = path.falling_prefix(&x, &window);
+            let rising = path.rising_suffix(&x, &window, falling);
+            projected_most =
+                projected_most.max((rising + 1).min(window.count) - falling.max(1) + 1);
+            if path
+                .nearest_between_slopes(&x, (range.0, range.1), window)
+                .is_some()
+            {
+                decided += 1;
+            }
+            let scan = path.nearest_in_range_by_scan(&x, lo, hi);
+            let fast = path.nearest_in_range_by_slopes(&x, lo, hi);
+            assert!((fast.s - scan.s).abs() <= 1e-12, "query {k}");
+        }
+        assert!(
+            decided >= trials * 99 / 100,
+            "{decided} of {trials} decided"
+        );
+        assert!(projected_most <= 4, "{projected_most} segments projected");
+    }
+
+    /// A guide a kilometre from the origin: a segment's length squared is below the
+    /// rounding of a squared distance there, so the slopes hand every window over to the
+    /// blocks, and the answer is still the scan's.
+    #[test]
+    fn far_from_the_origin_the_slopes_hand_over_to_the_blocks() {
+        let near = wavy_loop(20_000);
+        let far = Polyline::new(
+            near.vertices()
+                .iter()
+                .map(|v| v + Vector::new(1e3, 0.0, 0.0))
+                .collect(),
+            true,
+        )
+        .unwrap();
+        let step = far.length() / far.segment_count() as f64;
+        for k in 0..200 {
+            let s = far.length() * k as f64 / 200.0;
+            // 2 mm off, square to the tangent: the nearest point is in mid-window.
+            let normal = far.tangent(s).cross(&Vector::z()).normalize();
+            let x = far.point(s) + normal * 0.002;
+            let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
+            let range = far.clip_range(lo, hi);
+            let window = far
+                .window_segments(range, 0)
+                .expect("a window within one lap");
+            assert!(
+                far.nearest_between_slopes(&x, (range.0, range.1), window)
+                    .is_none()
+            );
+            let scan = far.nearest_in_range_by_scan(&x, lo, hi);
+            let fast = far.nearest_in_range_by_slopes(&x, lo, hi);
+            assert!((fast.s - scan.s).abs() <= 1e-9, "query {k}");
+        }
+    }
+}
