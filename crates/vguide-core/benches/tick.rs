@@ -1,5 +1,6 @@
 //! One full servo tick: tracked projection + field + passive fixture + proxy update, on a
-//! circle and on a 1e5-vertex polyline (by blocks, and by the window scan as the baseline).
+//! circle and on a 1e5-vertex polyline (by slopes, by blocks, and by the window scan as the
+//! baseline).
 
 use std::hint::black_box;
 
@@ -26,7 +27,7 @@ fn controller(path: Path) -> Controller {
 
 fn bench_tick(c: &mut Criterion) {
     let mut group = c.benchmark_group("tick_passive");
-    let cases: [(&str, Path); 3] = [
+    let cases: [(&str, Path); 4] = [
         (
             "circle",
             Circle::new(Point::origin(), 0.05, Vector::z())
@@ -34,6 +35,13 @@ fn bench_tick(c: &mut Criterion) {
                 .into(),
         ),
         ("polyline_1e5", wavy_loop(100_000).into()),
+        // The previous search, by blocks bounded by capsules, for comparison.
+        (
+            "polyline_1e5_blocks",
+            wavy_loop(100_000)
+                .with_window_search(WindowSearch::Blocks)
+                .into(),
+        ),
         // The baseline, measured in the same run: the same guide searched by scanning
         // every segment of the ±32-segment window.
         (

@@ -35,13 +35,12 @@ struct Cone {
     greatest_end: f64,
 }
 
-/// The cones of every block of a polyline's segments, and each segment's start measured
-/// along its own direction from its block's origin.
+/// The cones of every block of a polyline's segments. A segment's own test reads the
+/// polyline's vertex, direction and arclength tables, which the projections read anyway:
+/// a separate per-segment table made the tick slower for all its fewer instructions.
 #[derive(Debug, Clone)]
 pub struct SlopeBlocks {
     cones: Vec<Cone>,
-    /// `(v_k − c)·u_k` for segment `k`, `c` the origin of its block, m.
-    start_along: Vec<f64>,
 }
 
 /// Where `x` stands against one block: the offset from the block's origin and the margin a
@@ -62,7 +61,6 @@ impl SlopeBlocks {
     pub fn new(vertices: &[Point], directions: &[Vector]) -> Self {
         let n = vertices.len();
         let segments = directions.len();
-        let mut start_along = vec![0.0; segments];
         let cones = (0..segments.div_ceil(BLOCK_SEGMENTS))
             .map(|b| {
                 let range = b * BLOCK_SEGMENTS..((b + 1) * BLOCK_SEGMENTS).min(segments);
@@ -84,7 +82,6 @@ impl SlopeBlocks {
                 for k in range {
                     let u = directions[k];
                     let start = (vertices[k] - origin).dot(&u);
-                    start_along[k] = start;
                     let end = (vertices[(k + 1) % n] - origin).dot(&u);
                     let spread = (u - mean_direction).norm() * (1.0 + 1e-9) + 1e-12;
                     cone.spread_squared = cone.spread_squared.max(spread * spread);
@@ -94,7 +91,7 @@ impl SlopeBlocks {
                 cone
             })
             .collect();
-        Self { cones, start_along }
+        Self { cones }
     }
 
     /// `x` seen from block `b`'s origin.
@@ -125,12 +122,6 @@ impl SlopeBlocks {
         // −a_k = (v_k − c)·u_k − (x − c)·u_k ≥ start − (x − c)·ū − |x − c| spread.
         let z = cone.least_start - view.offset.dot(&cone.mean_direction) - view.margin;
         z > 0.0 && z * z > view.offset_squared * cone.spread_squared
-    }
-
-    /// `a_k = (x − v_k)·u_k` for segment `k` of the viewed block, whose direction is `u`.
-    #[inline(always)]
-    pub fn along(&self, k: usize, u: &Vector, view: &BlockView) -> f64 {
-        view.offset.dot(u) - self.start_along[k]
     }
 }
 

@@ -365,7 +365,7 @@ impl Curve for Polyline {
     }
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
         let guess = self.segment_hint.load(Ordering::Relaxed);
-        self.nearest_in_range_near(x, (s_lo, s_hi), guess)
+        self.nearest_in_range_near(x, (s_lo, s_hi), (guess, guess))
     }
     fn tracking_window(&self, s: f64, half_width_m: f64) -> (f64, f64) {
         let (lo, hi, _) =
@@ -377,16 +377,16 @@ impl Curve for Polyline {
             Locator::Segment(i) => i,
             _ => self.segment_hint.load(Ordering::Relaxed),
         };
-        let (lo, hi, lo_guess) = self.window_near(s, half_width_m, guess);
-        self.nearest_in_range_near(x, (lo, hi), lo_guess)
+        let (lo, hi, guesses) = self.window_near(s, half_width_m, guess);
+        self.nearest_in_range_near(x, (lo, hi), guesses)
     }
 }
 
 impl Polyline {
     /// [`Curve::tracking_window`], with `s`'s segment searched from `guess`; also returns
-    /// a guess for the segment at the window's start (exact when the segment bound
-    /// [`MAX_WINDOW_SEGMENTS`] sets it).
-    fn window_near(&self, s: f64, half_width_m: f64, guess: usize) -> (f64, f64, usize) {
+    /// guesses for the segments at the window's start and end (exact when the segment
+    /// bound [`MAX_WINDOW_SEGMENTS`] sets them, interpolated by arclength otherwise).
+    fn window_near(&self, s: f64, half_width_m: f64, guess: usize) -> (f64, f64, (usize, usize)) {
         let m = self.segment_count() as isize;
         let lap = if self.closed {
             (s / self.length()).floor()
@@ -397,22 +397,31 @@ impl Polyline {
         let w = MAX_WINDOW_SEGMENTS as isize;
         let lo = (s - half_width_m).max(self.vertex_s(k - w));
         let hi = (s + half_width_m).min(self.vertex_s(k + w + 1));
-        (lo, hi, self.window_start_guess(k, lo))
+        let guesses = (
+            self.segment_guess_between(k - w, k, lo),
+            self.segment_guess_between(k, k + w + 1, hi),
+        );
+        (lo, hi, guesses)
     }
 
-    /// A guess for the segment holding the window start `lo` behind segment `k`
-    /// (unwrapped): `k − 32` when the segment bound set `lo`, otherwise interpolated
-    /// between there and `k` by arclength (exact for even sampling).
-    fn window_start_guess(&self, k: isize, lo: f64) -> usize {
+    /// A guess for the segment holding `s` between the unwrapped vertices `a <= b`:
+    /// interpolated by arclength, so exact for even sampling and at either end.
+    fn segment_guess_between(&self, a: isize, b: isize, s: f64) -> usize {
         let m = self.segment_count() as isize;
-        let w = MAX_WINDOW_SEGMENTS as isize;
-        let first = if self.closed { k - w } else { (k - w).max(0) };
-        let base = self.vertex_s(first);
-        let index = if lo > base && k > first {
-            let fraction = ((lo - base) / (self.vertex_s(k) - base)).clamp(0.0, 1.0);
-            first + (fraction * (k - first) as f64) as isize
+        let (a, b) = if self.closed {
+            (a, b)
         } else {
-            first
+            (a.clamp(0, m), b.clamp(0, m))
+        };
+        let (base, top) = (self.vertex_s(a), self.vertex_s(b));
+        // At either end (where the segment bound set the window), no division.
+        let index = if s <= base || b <= a {
+            a
+        } else if s >= top {
+            b
+        } else {
+            let fraction = ((s - base) / (top - base)).clamp(0.0, 1.0);
+            a + (fraction * (b - a) as f64) as isize
         };
         if self.closed {
             wrap_index(index, m).1
@@ -421,13 +430,18 @@ impl Polyline {
         }
     }
 
-    /// [`Curve::nearest_in_range`] with the segment at the range's start searched from
-    /// `guess` (the answer is the same for any guess).
-    fn nearest_in_range_near(&self, x: &Point, range: (f64, f64), guess: usize) -> Projection {
+    /// [`Curve::nearest_in_range`] with the segments at the range's start and end searched
+    /// from `guesses` (the answer is the same for any guesses).
+    fn nearest_in_range_near(
+        &self,
+        x: &Point,
+        range: (f64, f64),
+        (lo_guess, hi_guess): (usize, usize),
+    ) -> Projection {
         match self.search {
-            WindowSearch::Slopes => self.nearest_by_slopes_near(x, range, guess),
-            WindowSearch::Blocks => self.nearest_by_blocks_near(x, range, guess),
-            WindowSearch::Scan => self.nearest_by_scan_near(x, range, guess),
+            WindowSearch::Slopes => self.nearest_by_slopes_near(x, range, (lo_guess, hi_guess)),
+            WindowSearch::Blocks => self.nearest_by_blocks_near(x, range, lo_guess),
+            WindowSearch::Scan => self.nearest_by_scan_near(x, range, lo_guess),
         }
     }
 }

@@ -34,42 +34,38 @@ impl Polyline {
     /// a handful of projections and a test per block of the rest.
     pub fn nearest_in_range_by_slopes(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
         let guess = self.segment_hint.load(Ordering::Relaxed);
-        self.nearest_by_slopes_near(x, (s_lo, s_hi), guess)
+        self.nearest_by_slopes_near(x, (s_lo, s_hi), (guess, guess))
     }
 
-    /// [`Polyline::nearest_in_range_by_slopes`], the range's first segment searched from
-    /// `guess`.
+    /// [`Polyline::nearest_in_range_by_slopes`], the segments at the range's start and end
+    /// searched from `guesses`.
     pub(super) fn nearest_by_slopes_near(
         &self,
         x: &Point,
         (s_lo, s_hi): (f64, f64),
-        guess: usize,
+        guesses: (usize, usize),
     ) -> Projection {
         let range = self.clip_range(s_lo, s_hi);
-        self.window_segments(range, guess)
+        self.window_segments(range, guesses)
             .and_then(|window| self.nearest_between_slopes(x, (range.0, range.1), window))
-            .unwrap_or_else(|| self.nearest_by_blocks_near(x, (s_lo, s_hi), guess))
+            .unwrap_or_else(|| self.nearest_by_blocks_near(x, (s_lo, s_hi), guesses.0))
     }
 
     /// The segments of `[lo, hi]` (those starting below `hi`, the first always, as the scan
-    /// visits them); `None` when they would lap a closed path.
+    /// visits them), the first and last searched from `guesses`; `None` when they would
+    /// lap a closed path.
     fn window_segments(
         &self,
         (lo, hi, lap_offset): (f64, f64, f64),
-        guess: usize,
+        (lo_guess, hi_guess): (usize, usize),
     ) -> Option<WindowSegments> {
         let m = self.segment_count();
-        let first = self.segment_near(lo - lap_offset, guess);
+        let first = self.segment_near(lo - lap_offset, lo_guess);
         let mut hi_in_lap = hi - lap_offset;
         let next_lap = self.closed && hi_in_lap >= self.length();
         if next_lap {
             hi_in_lap -= self.length();
         }
-        let hi_guess = super::wrap_index(
-            (first + 2 * super::MAX_WINDOW_SEGMENTS) as isize,
-            m as isize,
-        )
-        .1;
         let last = self.segment_near(hi_in_lap, hi_guess);
         let mut position = match (next_lap, last >= first) {
             (false, true) => last - first,
@@ -165,9 +161,10 @@ impl Polyline {
             let n = (((block + 1) * BLOCK_SEGMENTS).min(m) - i).min(window.count - q);
             let view = self.slopes.view(block, x);
             if !self.slopes.block_falls(block, &view) {
+                let margin = view.margin();
                 for k in i..i + n {
-                    let a = self.slopes.along(k, &self.segment_direction[k], &view);
-                    if a - self.segment_length(k) <= view.margin() {
+                    let a = (x - self.vertices[k]).dot(&self.segment_direction[k]);
+                    if a - (self.cumulative_s[k + 1] - self.cumulative_s[k]) <= margin {
                         return q + (k - i);
                     }
                 }
@@ -187,10 +184,10 @@ impl Polyline {
             let n = (i - block * BLOCK_SEGMENTS + 1).min(q - floor);
             let view = self.slopes.view(block, x);
             if !self.slopes.block_rises(block, &view) {
+                let margin = view.margin();
                 for k in 0..n {
                     let j = i - k;
-                    let a = self.slopes.along(j, &self.segment_direction[j], &view);
-                    if a >= -view.margin() {
+                    if (x - self.vertices[j]).dot(&self.segment_direction[j]) >= -margin {
                         return q - k;
                     }
                 }
@@ -198,12 +195,6 @@ impl Polyline {
             q -= n;
         }
         floor
-    }
-
-    /// Length of segment `i`, m.
-    #[inline(always)]
-    fn segment_length(&self, i: usize) -> f64 {
-        self.cumulative_s[i + 1] - self.cumulative_s[i]
     }
 }
 
@@ -239,7 +230,7 @@ mod tests {
             let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
             let range = path.clip_range(lo, hi);
             let window = path
-                .window_segments(range, 0)
+                .window_segments(range, (0, 0))
                 .expect("a window within one lap");
             let falling = path.falling_prefix(&x, &window);
             let rising = path.rising_suffix(&x, &window, falling);
@@ -285,7 +276,7 @@ mod tests {
             let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
             let range = far.clip_range(lo, hi);
             let window = far
-                .window_segments(range, 0)
+                .window_segments(range, (0, 0))
                 .expect("a window within one lap");
             assert!(
                 far.nearest_between_slopes(&x, (range.0, range.1), window)
