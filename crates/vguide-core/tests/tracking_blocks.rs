@@ -1,7 +1,9 @@
 //! The windowed nearest point by blocks and by slopes against the scan of every segment
-//! they replace, on a 1e5-vertex closed guide and a tight open zigzag, along random
-//! trajectories that the tracker follows: the same point to 1e-12 m, and the brute-force
-//! nearest point of the window wherever that is unique.
+//! they replace, on a 1e5-vertex closed guide and a tight open zigzag along random
+//! trajectories that the tracker follows, and at any point near a hairpin: the same point
+//! to 1e-12 m, and the brute-force nearest point of the window wherever that is unique.
+//! And how the slopes go: deciding almost every window on a smooth guide from a few
+//! projections, handing every one over to the blocks where rounding swamps a segment.
 
 use std::sync::LazyLock;
 
@@ -166,5 +168,54 @@ proptest! {
         wobble in 0.0f64..0.9,
     ) {
         follow(&ZIGZAG, start, [0.0, dy, dz], speed, wobble, 150);
+    }
+}
+
+/// Points up to 3 mm off the 1e5-vertex guide in every direction: the slopes decide at
+/// least 99% of windows themselves (no answer by blocks), from at most four projections,
+/// and agree with the scan.
+#[test]
+fn on_a_smooth_guide_the_slopes_decide_from_a_few_projections() {
+    let path = &*WAVY;
+    let step = path.length() / path.segment_count() as f64;
+    let (mut decided, mut projected_most, trials) = (0, 0, 2000);
+    for k in 0..trials {
+        let s = path.length() * k as f64 / trials as f64;
+        let a = k as f64 * 0.7;
+        let x = path.point(s) + Vector::new(a.cos(), a.sin(), (1.3 * a).sin()) * 0.003;
+        let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
+        if let Some(n) = path.slopes_projections(&x, lo, hi) {
+            decided += 1;
+            projected_most = projected_most.max(n);
+        }
+        let scan = path.nearest_in_range_by_scan(&x, lo, hi);
+        let fast = path.nearest_in_range_by_slopes(&x, lo, hi);
+        assert!((fast.s - scan.s).abs() <= 1e-12, "query {k}");
+    }
+    assert!(
+        decided >= trials * 99 / 100,
+        "{decided} of {trials} decided"
+    );
+    assert!(projected_most <= 4, "{projected_most} segments projected");
+}
+
+/// The same guide a kilometre from the origin: a segment's length squared is below the
+/// rounding of a squared distance there, so the slopes hand every window over to the
+/// blocks, and the answer is still the scan's.
+#[test]
+fn far_from_the_origin_the_slopes_hand_over_to_the_blocks() {
+    let shift = Vector::new(1e3, 0.0, 0.0);
+    let far = Polyline::new(WAVY.vertices().iter().map(|v| v + shift).collect(), true).unwrap();
+    let step = far.length() / far.segment_count() as f64;
+    for k in 0..200 {
+        let s = far.length() * k as f64 / 200.0;
+        // 2 mm off, square to the tangent: the nearest point is in mid-window.
+        let normal = far.tangent(s).cross(&Vector::z()).normalize();
+        let x = far.point(s) + normal * 0.002;
+        let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
+        assert_eq!(far.slopes_projections(&x, lo, hi), None, "query {k}");
+        let scan = far.nearest_in_range_by_scan(&x, lo, hi);
+        let fast = far.nearest_in_range_by_slopes(&x, lo, hi);
+        assert!((fast.s - scan.s).abs() <= 1e-9, "query {k}");
     }
 }

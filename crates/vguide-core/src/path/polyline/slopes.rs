@@ -37,6 +37,19 @@ impl Polyline {
         self.nearest_by_slopes_near(x, (s_lo, s_hi), (guess, guess))
     }
 
+    /// How [`Polyline::nearest_in_range_by_slopes`] goes at `x` over `[s_lo, s_hi]`:
+    /// `Some(n)` when the slopes decide it from `n` projections, `None` when it answers
+    /// by blocks. For tests and benchmarks.
+    #[doc(hidden)]
+    pub fn slopes_projections(&self, x: &Point, s_lo: f64, s_hi: f64) -> Option<usize> {
+        let range = self.clip_range(s_lo, s_hi);
+        let window = self.window_segments(range, (0, 0))?;
+        let falling = self.falling_prefix(x, &window);
+        let rising = self.rising_suffix(x, &window, falling);
+        self.nearest_between_slopes(x, (range.0, range.1), window)?;
+        Some((rising + 1).min(window.count) - falling.saturating_sub(1))
+    }
+
     /// [`Polyline::nearest_in_range_by_slopes`], the segments at the range's start and end
     /// searched from `guesses`.
     pub(super) fn nearest_by_slopes_near(
@@ -195,96 +208,5 @@ impl Polyline {
             q -= n;
         }
         floor
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::super::super::{Curve, Point, Vector};
-    use super::Polyline;
-
-    /// A closed wavy loop of `n` vertices (the benches' guide for `n = 1e5`).
-    fn wavy_loop(n: usize) -> Polyline {
-        let vertices = (0..n)
-            .map(|i| {
-                let th = std::f64::consts::TAU * i as f64 / n as f64;
-                let r = 0.05 + 0.005 * (7.0 * th).sin();
-                Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
-            })
-            .collect();
-        Polyline::new(vertices, true).unwrap()
-    }
-
-    /// Points up to 3 mm off a smooth dense guide: the slopes decide almost every window
-    /// themselves (no answer by blocks), projecting onto at most four segments, and agree
-    /// with the scan.
-    #[test]
-    fn on_a_smooth_guide_the_slopes_decide_from_a_few_projections() {
-        let path = wavy_loop(20_000);
-        let step = path.length() / path.segment_count() as f64;
-        let (mut decided, mut projected_most, trials) = (0, 0, 2000);
-        for k in 0..trials {
-            let s = path.length() * k as f64 / trials as f64;
-            let a = k as f64 * 0.7;
-            let x = path.point(s) + Vector::new(a.cos(), a.sin(), (1.3 * a).sin()) * 0.003;
-            let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
-            let range = path.clip_range(lo, hi);
-            let window = path
-                .window_segments(range, (0, 0))
-                .expect("a window within one lap");
-            let falling = path.falling_prefix(&x, &window);
-            let rising = path.rising_suffix(&x, &window, falling);
-            projected_most =
-                projected_most.max((rising + 1).min(window.count) - falling.max(1) + 1);
-            if path
-                .nearest_between_slopes(&x, (range.0, range.1), window)
-                .is_some()
-            {
-                decided += 1;
-            }
-            let scan = path.nearest_in_range_by_scan(&x, lo, hi);
-            let fast = path.nearest_in_range_by_slopes(&x, lo, hi);
-            assert!((fast.s - scan.s).abs() <= 1e-12, "query {k}");
-        }
-        assert!(
-            decided >= trials * 99 / 100,
-            "{decided} of {trials} decided"
-        );
-        assert!(projected_most <= 4, "{projected_most} segments projected");
-    }
-
-    /// A guide a kilometre from the origin: a segment's length squared is below the
-    /// rounding of a squared distance there, so the slopes hand every window over to the
-    /// blocks, and the answer is still the scan's.
-    #[test]
-    fn far_from_the_origin_the_slopes_hand_over_to_the_blocks() {
-        let near = wavy_loop(20_000);
-        let far = Polyline::new(
-            near.vertices()
-                .iter()
-                .map(|v| v + Vector::new(1e3, 0.0, 0.0))
-                .collect(),
-            true,
-        )
-        .unwrap();
-        let step = far.length() / far.segment_count() as f64;
-        for k in 0..200 {
-            let s = far.length() * k as f64 / 200.0;
-            // 2 mm off, square to the tangent: the nearest point is in mid-window.
-            let normal = far.tangent(s).cross(&Vector::z()).normalize();
-            let x = far.point(s) + normal * 0.002;
-            let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
-            let range = far.clip_range(lo, hi);
-            let window = far
-                .window_segments(range, (0, 0))
-                .expect("a window within one lap");
-            assert!(
-                far.nearest_between_slopes(&x, (range.0, range.1), window)
-                    .is_none()
-            );
-            let scan = far.nearest_in_range_by_scan(&x, lo, hi);
-            let fast = far.nearest_in_range_by_slopes(&x, lo, hi);
-            assert!((fast.s - scan.s).abs() <= 1e-9, "query {k}");
-        }
     }
 }
