@@ -161,6 +161,23 @@ proptest! {
     }
 
     #[test]
+    fn blocks_and_slopes_find_the_scans_point_over_windows_up_to_three_laps(
+        sides in 3usize..12,
+        centre in -0.05f64..0.05, half_width in 0.0f64..0.05,
+        x in -0.02f64..0.02, y in -0.02f64..0.02, z in -0.005f64..0.005,
+    ) {
+        // A closed polygon of 1 cm radius (perimeter 5–6 cm), so a window can lap it.
+        let vertices = (0..sides)
+            .map(|k| {
+                let th = std::f64::consts::TAU * k as f64 / sides as f64;
+                Point::new(0.01 * th.cos(), 0.01 * th.sin(), 0.0)
+            })
+            .collect();
+        let polygon = Polyline::new(vertices, true).unwrap();
+        agree(&polygon, &Point::new(x, y, z), centre - half_width, centre + half_width)?;
+    }
+
+    #[test]
     fn blocks_and_slopes_find_the_scans_point_on_a_tight_zigzag(
         start in 0.0f64..0.09,
         dy in -0.004f64..0.004, dz in -0.003f64..0.003,

@@ -72,6 +72,9 @@ impl Polyline {
         (lo, hi, lap_offset): (f64, f64, f64),
         (lo_guess, hi_guess): (usize, usize),
     ) -> Option<WindowSegments> {
+        if self.closed && hi - lo >= self.length() {
+            return None;
+        }
         let m = self.segment_count();
         let first = self.segment_near(lo - lap_offset, lo_guess);
         let mut hi_in_lap = hi - lap_offset;
