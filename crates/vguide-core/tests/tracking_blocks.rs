@@ -189,21 +189,22 @@ proptest! {
 }
 
 /// Points up to 3 mm off the 1e5-vertex guide in every direction: the slopes decide at
-/// least 99% of windows themselves (no answer by blocks), from at most four projections,
-/// and agree with the scan.
+/// least 99% of windows themselves (no answer by blocks), from at most four projections
+/// and with at most three blocks tested segment by segment, and agree with the scan.
 #[test]
 fn on_a_smooth_guide_the_slopes_decide_from_a_few_projections() {
     let path = &*WAVY;
     let step = path.length() / path.segment_count() as f64;
-    let (mut decided, mut projected_most, trials) = (0, 0, 2000);
+    let (mut decided, mut projected_most, mut tested_most, trials) = (0, 0, 0, 2000);
     for k in 0..trials {
         let s = path.length() * k as f64 / trials as f64;
         let a = k as f64 * 0.7;
         let x = path.point(s) + Vector::new(a.cos(), a.sin(), (1.3 * a).sin()) * 0.003;
         let (lo, hi) = (s - 32.0 * step, s + 32.0 * step);
-        if let Some(n) = path.slopes_projections(&x, lo, hi) {
+        if let Some((n, tested)) = path.slopes_projections(&x, lo, hi) {
             decided += 1;
             projected_most = projected_most.max(n);
+            tested_most = tested_most.max(tested);
         }
         let scan = path.nearest_in_range_by_scan(&x, lo, hi);
         let fast = path.nearest_in_range_by_slopes(&x, lo, hi);
@@ -214,6 +215,11 @@ fn on_a_smooth_guide_the_slopes_decide_from_a_few_projections() {
         "{decided} of {trials} decided"
     );
     assert!(projected_most <= 4, "{projected_most} segments projected");
+    // The rest of the ±32-segment window (8 or 9 blocks) is passed over a block at a time.
+    assert!(
+        tested_most <= 24,
+        "{tested_most} segments tested one by one"
+    );
 }
 
 /// The same guide a kilometre from the origin: a segment's length squared is below the

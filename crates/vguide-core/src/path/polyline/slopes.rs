@@ -38,16 +38,21 @@ impl Polyline {
     }
 
     /// How [`Polyline::nearest_in_range_by_slopes`] goes at `x` over `[s_lo, s_hi]`:
-    /// `Some(n)` when the slopes decide it from `n` projections, `None` when it answers
-    /// by blocks. For tests and benchmarks.
+    /// `Some((projections, tested))` when the slopes decide it, with the segments
+    /// projected onto and those in blocks whose one test failed (tested one by one);
+    /// `None` when it answers by blocks. For tests and benchmarks.
     #[doc(hidden)]
-    pub fn slopes_projections(&self, x: &Point, s_lo: f64, s_hi: f64) -> Option<usize> {
+    pub fn slopes_projections(&self, x: &Point, s_lo: f64, s_hi: f64) -> Option<(usize, usize)> {
         let range = self.clip_range(s_lo, s_hi);
         let window = self.window_segments(range, (0, 0))?;
-        let falling = self.falling_prefix(x, &window);
-        let rising = self.rising_suffix(x, &window, falling);
+        let mut tested = 0;
+        let falling = self.falling_prefix(x, &window, &mut tested);
+        let rising = self.rising_suffix(x, &window, falling, &mut tested);
         self.nearest_between_slopes(x, (range.0, range.1), window)?;
-        Some((rising + 1).min(window.count) - falling.saturating_sub(1))
+        Some((
+            (rising + 1).min(window.count) - falling.saturating_sub(1),
+            tested,
+        ))
     }
 
     /// [`Polyline::nearest_in_range_by_slopes`], the segments at the range's start and end
@@ -131,8 +136,9 @@ impl Polyline {
         (lo, hi): (f64, f64),
         window: WindowSegments,
     ) -> Option<Projection> {
-        let falling = self.falling_prefix(x, &window);
-        let rising = self.rising_suffix(x, &window, falling);
+        let mut tested = 0;
+        let falling = self.falling_prefix(x, &window, &mut tested);
+        let rising = self.rising_suffix(x, &window, falling, &mut tested);
         let first = falling.saturating_sub(1);
         let end = (rising + 1).min(window.count);
         let mut best = Best {
@@ -167,8 +173,9 @@ impl Polyline {
         Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
     }
 
-    /// How many segments at the window's start the distance from `x` surely falls along.
-    fn falling_prefix(&self, x: &Point, window: &WindowSegments) -> usize {
+    /// How many segments at the window's start the distance from `x` surely falls along;
+    /// adds to `tested` the segments of blocks it tested one by one.
+    fn falling_prefix(&self, x: &Point, window: &WindowSegments, tested: &mut usize) -> usize {
         let m = self.segment_count();
         let mut q = 0;
         while q < window.count {
@@ -177,6 +184,7 @@ impl Polyline {
             let n = (((block + 1) * BLOCK_SEGMENTS).min(m) - i).min(window.count - q);
             let view = self.slopes.view(block, x);
             if !self.slopes.block_falls(block, &view) {
+                *tested += n;
                 let margin = view.margin();
                 for k in i..i + n {
                     let a = (x - self.vertices[k]).dot(&self.segment_direction[k]);
@@ -191,8 +199,15 @@ impl Polyline {
     }
 
     /// The first window position from which the distance from `x` surely rises along
-    /// every segment to the window's end, no lower than `floor`.
-    fn rising_suffix(&self, x: &Point, window: &WindowSegments, floor: usize) -> usize {
+    /// every segment to the window's end, no lower than `floor`; adds to `tested` the
+    /// segments of blocks it tested one by one.
+    fn rising_suffix(
+        &self,
+        x: &Point,
+        window: &WindowSegments,
+        floor: usize,
+        tested: &mut usize,
+    ) -> usize {
         let mut q = window.count;
         while q > floor {
             let (i, _) = self.window_segment(window, q - 1);
@@ -200,6 +215,7 @@ impl Polyline {
             let n = (i - block * BLOCK_SEGMENTS + 1).min(q - floor);
             let view = self.slopes.view(block, x);
             if !self.slopes.block_rises(block, &view) {
+                *tested += n;
                 let margin = view.margin();
                 for k in 0..n {
                     let j = i - k;
