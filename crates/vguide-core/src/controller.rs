@@ -73,8 +73,8 @@ pub struct Controller {
     proxy: Option<(Point, Vector)>,
     /// `v̂_p`, the proxy speed the passive fixture's gain sees, m/s.
     proxy_speed_estimate: f64,
-    /// Cutoff of the first-order low-pass on `v̂_p`, Hz (0: the raw last-tick speed).
-    speed_filter_hz: f64,
+    /// The first-order low-pass on `v̂_p`.
+    speed_filter: SpeedFilter,
     tank: Option<EnergyTank>,
     fault: Option<Fault>,
 }
@@ -101,7 +101,7 @@ impl Controller {
             pause_clock: PauseClock::default(),
             proxy: None,
             proxy_speed_estimate: 0.0,
-            speed_filter_hz: 0.0,
+            speed_filter: SpeedFilter::new(0.0),
             tank: None,
             fault: None,
         })
@@ -148,7 +148,8 @@ impl Controller {
     /// last tick, as the paper does). With a steep `k_sv` the raw feedback can ring at the
     /// servo rate; a cutoff of 10–30 Hz removes that.
     pub fn set_speed_filter(&mut self, cutoff_hz: f64) -> CoreResult<()> {
-        self.speed_filter_hz = crate::error::non_negative("speed_filter_hz", cutoff_hz)?;
+        self.speed_filter =
+            SpeedFilter::new(crate::error::non_negative("speed_filter_hz", cutoff_hz)?);
         Ok(())
     }
 
@@ -382,8 +383,8 @@ impl Controller {
             tank.settle(work_j, dt_s);
         }
         let speed = proxy_velocity.norm();
-        self.proxy_speed_estimate = if self.speed_filter_hz > 0.0 {
-            let alpha = 1.0 - (-std::f64::consts::TAU * self.speed_filter_hz * dt_s).exp();
+        self.proxy_speed_estimate = if self.speed_filter.cutoff_hz > 0.0 {
+            let alpha = self.speed_filter.gain(dt_s);
             self.proxy_speed_estimate + alpha * (speed - self.proxy_speed_estimate)
         } else {
             speed
@@ -397,6 +398,50 @@ impl Controller {
             field,
             fault: None,
             tank_j: self.tank_level(),
+        }
+    }
+}
+
+/// The first-order low-pass on the proxy speed, its gain kept for the last period (the
+/// servo period rarely changes, and `exp` costs about 50 instructions a tick).
+#[derive(Debug, Clone, Copy)]
+struct SpeedFilter {
+    /// Cutoff, Hz (0: the raw last-tick speed).
+    cutoff_hz: f64,
+    /// The period `alpha` was computed for, s (NaN: none yet).
+    period_s: f64,
+    alpha: f64,
+}
+
+impl SpeedFilter {
+    fn new(cutoff_hz: f64) -> Self {
+        Self {
+            cutoff_hz,
+            period_s: f64::NAN,
+            alpha: 0.0,
+        }
+    }
+    /// `1 − exp(−2π f_c T)` for the period `dt_s`.
+    fn gain(&mut self, dt_s: f64) -> f64 {
+        if dt_s != self.period_s {
+            self.alpha = 1.0 - (-std::f64::consts::TAU * self.cutoff_hz * dt_s).exp();
+            self.period_s = dt_s;
+        }
+        self.alpha
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SpeedFilter;
+
+    /// The kept gain is always the one of the period asked for, as the period changes.
+    #[test]
+    fn the_speed_filter_gain_follows_the_period() {
+        let mut filter = SpeedFilter::new(20.0);
+        let exact = |dt: f64| 1.0 - (-std::f64::consts::TAU * 20.0 * dt).exp();
+        for dt in [1e-3, 1e-3, 2e-3, 2e-3, 5e-4, 1e-3] {
+            assert_eq!(filter.gain(dt), exact(dt), "period {dt}");
         }
     }
 }

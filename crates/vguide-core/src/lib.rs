@@ -13,6 +13,7 @@ pub mod error;
 pub mod field;
 pub mod fixture;
 pub mod gravity;
+pub mod lap;
 pub mod limits;
 mod lookup;
 pub mod path;

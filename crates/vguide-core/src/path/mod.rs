@@ -112,12 +112,8 @@ pub trait Curve {
     fn wrap(&self, s: f64) -> f64 {
         let l = self.length();
         if self.is_closed() {
-            // Already in range (the usual case at servo rate): `rem_euclid` would return
-            // `s` itself, so skip its `fmod`.
-            if (0.0..l).contains(&s) {
-                return s;
-            }
-            let w = s.rem_euclid(l);
+            // `rem_euclid` without its `fmod` for the first 64 laps either side.
+            let w = crate::lap::rem_euclid(s, l);
             // rem_euclid can return exactly l for tiny negative inputs.
             if w >= l { 0.0 } else { w }
         } else {
@@ -243,7 +239,7 @@ pub(crate) fn plane_basis(n: &Unit<Vector>) -> (Vector, Vector) {
 
 /// For a closed curve: the representative `s + k·L` nearest to `centre`.
 pub(crate) fn unwrap_near(s: f64, centre: f64, length: f64) -> f64 {
-    s + ((centre - s) / length).round() * length
+    s + crate::lap::round((centre - s) / length) * length
 }
 
 /// Shared windowed projection for shapes whose global nearest point is cheap: take the

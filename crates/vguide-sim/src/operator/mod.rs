@@ -192,12 +192,8 @@ impl Operator {
 
     fn bin(&self, s: f64) -> usize {
         let s = if self.closed {
-            // In range already (`rem_euclid` would return `s` itself): skip its `fmod`.
-            if (0.0..self.path_length).contains(&s) {
-                s
-            } else {
-                s.rem_euclid(self.path_length)
-            }
+            // `rem_euclid` without its `fmod` for the first 64 laps either side.
+            vguide_core::lap::rem_euclid(s, self.path_length)
         } else {
             s.clamp(0.0, self.path_length)
         };
@@ -278,7 +274,7 @@ impl Operator {
         // Where the hand is on the path, unwrapped across a closed path's seam.
         let mut ds = s - self.last_s;
         if self.closed {
-            ds -= l * (ds / l).round();
+            ds -= l * vguide_core::lap::round(ds / l);
         }
         self.last_s = s;
         self.progress += ds;
