@@ -242,3 +242,75 @@ fn far_from_the_origin_the_slopes_hand_over_to_the_blocks() {
         assert!((fast.s - scan.s).abs() <= 1e-9, "query {k}");
     }
 }
+
+/// A sharp U-turn filling one block (leg 1 along `(1, ε)`, leg 2 back along `(−1, ε)`,
+/// four 2.5 mm segments each), a straight run of 15 segments along −x from its end, and a
+/// short stub along +y; in `reversed` order the stub and the run come first (the distance
+/// from a point above the turn rises along the stub, so the falling segments at the
+/// window's start stop there) and the turn fills the last block.
+fn u_turn_in_one_block(reversed: bool) -> Polyline {
+    let (leg, eps, h) = (0.01, 0.1, 0.0025);
+    let mut vertices: Vec<Point> = (0..=4)
+        .map(|k| Point::new(k as f64 * h, eps * k as f64 * h, 0.0))
+        .collect();
+    vertices
+        .extend((1..=4).map(|k| Point::new(leg - k as f64 * h, eps * (leg + k as f64 * h), 0.0)));
+    vertices.extend((1..=15).map(|k| Point::new(-(k as f64) * h, 2.0 * eps * leg, 0.0)));
+    vertices.push(Point::new(-15.0 * h, 2.0 * eps * leg + 0.5 * h, 0.0));
+    if reversed {
+        vertices.reverse();
+    }
+    Polyline::new(vertices, false).unwrap()
+}
+
+/// The nearest point of the whole polyline, by projecting onto every segment in closed
+/// form: `(s, distance)`.
+fn nearest_by_every_segment(path: &Polyline, x: &Point) -> (f64, f64) {
+    let v = path.vertices();
+    let mut s0 = 0.0;
+    let mut best = (0.0, f64::INFINITY);
+    for w in v.windows(2) {
+        let d = w[1] - w[0];
+        let t = ((x - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+        let distance = (x - (w[0] + d * t)).norm();
+        if distance < best.1 {
+            best = (s0 + t * d.norm(), distance);
+        }
+        s0 += d.norm();
+    }
+    best
+}
+
+/// Seen from high above the turn, its block lies wholly beyond `x` along the block's mean
+/// direction, yet the nearest point is inside it, on the second leg: only the spread of the
+/// block's directions stops the one test per block from passing the block over. The slopes
+/// must still decide, and find the point a projection onto every segment finds.
+#[test]
+fn a_sharp_turn_inside_one_block_is_not_passed_over() {
+    for reversed in [false, true] {
+        let path = u_turn_in_one_block(reversed);
+        assert_eq!(path.segment_count(), 24);
+        for (k, (dx, height)) in [(-0.001, 0.03), (0.0, 0.05), (0.001, 0.08), (0.0005, 0.04)]
+            .into_iter()
+            .enumerate()
+        {
+            let x = Point::new(0.01 + dx, height, 0.0);
+            let (s, distance) = nearest_by_every_segment(&path, &x);
+            // Inside the turn's block, on its second leg (or first, reversed).
+            let turn = if reversed {
+                path.length() - 0.02..path.length() - 0.01
+            } else {
+                0.01..0.02
+            };
+            assert!(turn.contains(&s), "case {k}: nearest at s = {s}");
+            let (lo, hi) = (0.0, path.length());
+            assert!(
+                path.slopes_projections(&x, lo, hi).is_some(),
+                "case {k} (reversed: {reversed}): the slopes did not decide"
+            );
+            let p = path.nearest_in_range_by_slopes(&x, lo, hi);
+            assert!((p.s - s).abs() <= 1e-12, "case {k}: s {} against {s}", p.s);
+            assert!((p.distance - distance).abs() <= 1e-15, "case {k}");
+        }
+    }
+}
