@@ -11,6 +11,10 @@ pub(crate) fn partition_from(table: &[f64], guess: usize, x: f64) -> usize {
         return 0;
     }
     let guess = guess.min(n - 1);
+    // The usual servo-rate case: `x` still in the guess's interval.
+    if table[guess] <= x && (guess + 1 == n || x < table[guess + 1]) {
+        return guess + 1;
+    }
     let (lo, hi) = bracket(table, guess, x);
     lo + table[lo..hi].partition_point(|&c| c <= x)
 }
@@ -83,6 +87,16 @@ mod tests {
             // Exactly on an entry, too.
             let on = table[guess % table.len()];
             prop_assert_eq!(partition_from(&table, guess / 2, on), table.partition_point(|&c| c <= on));
+            // Inside the guess's own interval, on its first entry, and past the last
+            // entry from the last guess (where the search can stop at once).
+            let g = guess % table.len();
+            let next = table.get(g + 1).copied().unwrap_or(table[g] + 1.0);
+            for inside in [table[g], table[g] + (next - table[g]) * 0.5, next] {
+                prop_assert_eq!(
+                    partition_from(&table, g, inside),
+                    table.partition_point(|&c| c <= inside)
+                );
+            }
         }
     }
 
