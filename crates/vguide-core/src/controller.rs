@@ -382,13 +382,9 @@ impl Controller {
         if let Some(tank) = self.tank.as_mut() {
             tank.settle(work_j, dt_s);
         }
-        let speed = proxy_velocity.norm();
-        self.proxy_speed_estimate = if self.speed_filter.cutoff_hz > 0.0 {
-            let alpha = self.speed_filter.gain(dt_s);
-            self.proxy_speed_estimate + alpha * (speed - self.proxy_speed_estimate)
-        } else {
-            speed
-        };
+        self.proxy_speed_estimate =
+            self.speed_filter
+                .update(self.proxy_speed_estimate, proxy_velocity.norm(), dt_s);
         let (force, saturated) = self.limit.saturate(&raw_force);
         TickOutput {
             force,
@@ -419,6 +415,15 @@ impl SpeedFilter {
             cutoff_hz,
             period_s: f64::NAN,
             alpha: 0.0,
+        }
+    }
+    /// The estimate after one period `dt_s` from `estimate`, the new raw `speed` read
+    /// (the raw speed itself with no cutoff).
+    fn update(&mut self, estimate: f64, speed: f64, dt_s: f64) -> f64 {
+        if self.cutoff_hz > 0.0 {
+            estimate + self.gain(dt_s) * (speed - estimate)
+        } else {
+            speed
         }
     }
     /// `1 − exp(−2π f_c T)` for the period `dt_s`.
