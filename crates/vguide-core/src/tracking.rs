@@ -2,7 +2,7 @@
 //! answer, so that a self-crossing path is followed branch by branch.
 
 use crate::error::{CoreResult, positive};
-use crate::path::{Curve, Locator, Path, Point, Projection};
+use crate::path::{Curve, Locator, Path, Point, Projection, WindowMemo};
 
 /// How the tracked nearest point searches, when it holds still, and when it gives up on
 /// the window.
@@ -68,6 +68,9 @@ pub struct Tracker {
     /// Where the last projection landed: where the next window's lookups start. It
     /// changes no answer, only how fast it is found.
     near: Locator,
+    /// What the last windowed search proved, which lets the next pass over most of the
+    /// window. Like `near`, it changes no answer.
+    memo: WindowMemo,
     reacquisitions: u64,
     lost_ticks: u32,
 }
@@ -80,6 +83,7 @@ impl Tracker {
             config,
             s: None,
             near: Locator::None,
+            memo: WindowMemo::default(),
             reacquisitions: 0,
             lost_ticks: 0,
         })
@@ -113,6 +117,7 @@ impl Tracker {
         debug_assert!(self.in_step_with(before));
         self.s = after.s;
         self.near = after.near;
+        self.memo = after.memo;
         self.lost_ticks = after.lost_ticks;
         self.reacquisitions += after.reacquisitions - before.reacquisitions;
     }
@@ -121,6 +126,7 @@ impl Tracker {
     pub fn reset(&mut self) {
         self.s = None;
         self.near = Locator::None;
+        self.memo.forget();
         self.lost_ticks = 0;
     }
 
@@ -148,7 +154,13 @@ impl Tracker {
         };
         let mut near = self.near;
         for _ in 0..=MAX_WINDOW_SLIDES {
-            p = path.nearest_in_window(x, centre, self.config.window_m, near);
+            p = path.nearest_in_window_remembering(
+                x,
+                centre,
+                self.config.window_m,
+                near,
+                &mut self.memo,
+            );
             if !p.at_window_edge {
                 break;
             }

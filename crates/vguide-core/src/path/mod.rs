@@ -14,7 +14,7 @@ mod slopes;
 pub use circle::Circle;
 pub use helix::Helix;
 pub use line::LineSegment;
-pub use polyline::{MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline, WindowSearch};
+pub use polyline::{MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline, WindowMemo, WindowSearch};
 
 use nalgebra::{Point3, Unit, Vector3};
 
@@ -108,6 +108,21 @@ pub trait Curve {
         self.nearest_in_range(x, lo, hi)
     }
 
+    /// [`Curve::nearest_in_window`], with `memo` carrying what the last search proved from
+    /// one call to the next: an open polyline answers from it while it holds, which passes
+    /// over most of the window. The answer is the same for any `memo`.
+    fn nearest_in_window_remembering(
+        &self,
+        x: &Point,
+        s: f64,
+        half_width_m: f64,
+        near: Locator,
+        memo: &mut WindowMemo,
+    ) -> Projection {
+        let _ = memo;
+        self.nearest_in_window(x, s, half_width_m, near)
+    }
+
     /// Wraps (closed) or clamps (open) an arclength into the curve's range.
     fn wrap(&self, s: f64) -> f64 {
         let l = self.length();
@@ -176,6 +191,16 @@ impl Curve for Path {
     }
     fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
         dispatch!(self, p => p.nearest_in_window(x, s, half_width_m, near))
+    }
+    fn nearest_in_window_remembering(
+        &self,
+        x: &Point,
+        s: f64,
+        half_width_m: f64,
+        near: Locator,
+        memo: &mut WindowMemo,
+    ) -> Projection {
+        dispatch!(self, p => p.nearest_in_window_remembering(x, s, half_width_m, near, memo))
     }
 }
 

@@ -9,9 +9,11 @@ use super::blocks::Blocks;
 use super::slopes::SlopeBlocks;
 use super::{Curve, Locator, Point, Projection, Vector};
 
+mod memo;
 mod slopes;
 mod window;
 use crate::error::{CoreError, CoreResult};
+pub use memo::WindowMemo;
 
 /// Most segments a tracking window spans on either side of the current one. A window of
 /// ±32 segments costs about 0.4 µs whatever the polyline's size.
@@ -76,6 +78,9 @@ pub struct Polyline {
     /// each tick, so checking it (and its neighbours) first avoids a binary search over
     /// the whole path; relaxed atomics keep the type `Sync` at no cost.
     segment_hint: AtomicUsize,
+    /// This polyline's identity, so that a [`WindowMemo`] is read only by the polyline
+    /// that made it.
+    id: u64,
 }
 
 impl Clone for Polyline {
@@ -92,6 +97,7 @@ impl Clone for Polyline {
             extent_squared: self.extent_squared,
             search: self.search,
             segment_hint: AtomicUsize::new(self.segment_hint.load(Ordering::Relaxed)),
+            id: self.id,
         }
     }
 }
@@ -208,6 +214,7 @@ impl Polyline {
             extent_squared,
             search: WindowSearch::Slopes,
             segment_hint: AtomicUsize::new(0),
+            id: memo::next_polyline_id(),
         })
     }
 
@@ -380,6 +387,29 @@ impl Curve for Polyline {
         let (lo, hi, guesses) = self.window_near(s, half_width_m, guess);
         self.nearest_in_range_near(x, (lo, hi), guesses)
     }
+    fn nearest_in_window_remembering(
+        &self,
+        x: &Point,
+        s: f64,
+        half_width_m: f64,
+        near: Locator,
+        memo: &mut WindowMemo,
+    ) -> Projection {
+        if self.closed || self.search != WindowSearch::Slopes {
+            return self.nearest_in_window(x, s, half_width_m, near);
+        }
+        let guess = match near {
+            Locator::Segment(i) => i,
+            _ => self.segment_hint.load(Ordering::Relaxed),
+        };
+        let (lo, hi, k) = self.window_bounds(s, half_width_m, guess);
+        // The last window's ends, a segment or two from this one's, unless the memo is
+        // another polyline's.
+        let guesses = memo
+            .window_of(self)
+            .unwrap_or_else(|| self.window_guesses(k, (lo, hi)));
+        self.nearest_by_slopes_remembering(x, (lo, hi), guesses, memo)
+    }
 }
 
 impl Polyline {
@@ -387,6 +417,13 @@ impl Polyline {
     /// guesses for the segments at the window's start and end (exact when the segment
     /// bound [`MAX_WINDOW_SEGMENTS`] sets them, interpolated by arclength otherwise).
     fn window_near(&self, s: f64, half_width_m: f64, guess: usize) -> (f64, f64, (usize, usize)) {
+        let (lo, hi, k) = self.window_bounds(s, half_width_m, guess);
+        (lo, hi, self.window_guesses(k, (lo, hi)))
+    }
+
+    /// [`Curve::tracking_window`], with `s`'s segment searched from `guess`; also returns
+    /// that segment, unwrapped.
+    fn window_bounds(&self, s: f64, half_width_m: f64, guess: usize) -> (f64, f64, isize) {
         let m = self.segment_count() as isize;
         let lap = if self.closed {
             (s / self.length()).floor()
@@ -397,11 +434,17 @@ impl Polyline {
         let w = MAX_WINDOW_SEGMENTS as isize;
         let lo = (s - half_width_m).max(self.vertex_s(k - w));
         let hi = (s + half_width_m).min(self.vertex_s(k + w + 1));
-        let guesses = (
+        (lo, hi, k)
+    }
+
+    /// Guesses for the segments at the ends of the window `[lo, hi]` around the unwrapped
+    /// segment `k`.
+    fn window_guesses(&self, k: isize, (lo, hi): (f64, f64)) -> (usize, usize) {
+        let w = MAX_WINDOW_SEGMENTS as isize;
+        (
             self.segment_guess_between(k - w, k, lo),
             self.segment_guess_between(k, k + w + 1, hi),
-        );
-        (lo, hi, guesses)
+        )
     }
 
     /// A guess for the segment holding `s` between the unwrapped vertices `a <= b`:

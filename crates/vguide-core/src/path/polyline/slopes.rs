@@ -12,12 +12,13 @@
 use std::sync::atomic::Ordering;
 
 use super::super::blocks::BLOCK_SEGMENTS;
+use super::memo::WindowMemo;
 use super::window::Best;
 use super::{Curve, Point, Polyline, Projection};
 
 /// How much farther than the answer the vertices bounding the projected stretch must be,
 /// relative to `d² + extent²`: far above the rounding of either squared distance.
-const TIE_MARGIN: f64 = 4e-15;
+pub(super) const TIE_MARGIN: f64 = 4e-15;
 
 /// A window's segments in order: position `q` is segment `first + q`, wrapped.
 #[derive(Debug, Clone, Copy)]
@@ -127,6 +128,34 @@ impl Polyline {
         self.window_segment(window, q).1
     }
 
+    /// [`Polyline::nearest_by_slopes_near`] on an open polyline, answered from `memo`
+    /// where it still holds, and otherwise searched afresh with `memo` replaced by what
+    /// the search proves (or forgotten, when the slopes do not decide).
+    pub(super) fn nearest_by_slopes_remembering(
+        &self,
+        x: &Point,
+        (s_lo, s_hi): (f64, f64),
+        guesses: (usize, usize),
+        memo: &mut WindowMemo,
+    ) -> Projection {
+        debug_assert!(!self.closed);
+        let range = self.clip_range(s_lo, s_hi);
+        let (lo, hi, _) = range;
+        let decided = self.window_segments(range, guesses).and_then(|window| {
+            let segments = (window.first, window.count);
+            if let Some(p) = self.nearest_from_memo(x, (lo, hi), segments, memo) {
+                return Some(p);
+            }
+            let (best, slopes) = self.nearest_by_slope_tests(x, (lo, hi), &window)?;
+            *memo = self.memo_from_slopes(x, segments, slopes);
+            Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
+        });
+        decided.unwrap_or_else(|| {
+            memo.forget();
+            self.nearest_by_blocks_near(x, (s_lo, s_hi), guesses.0)
+        })
+    }
+
     /// Projects onto the stretch between the falling segments at the window's start and
     /// the rising ones at its end (one more either side); `None` when a vertex bounding
     /// the stretch is not clearly farther than the answer.
@@ -136,9 +165,22 @@ impl Polyline {
         (lo, hi): (f64, f64),
         window: WindowSegments,
     ) -> Option<Projection> {
+        let (best, _) = self.nearest_by_slope_tests(x, (lo, hi), &window)?;
+        Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
+    }
+
+    /// [`Polyline::nearest_between_slopes`]'s nearest point, with the count of window
+    /// positions the distance falls along at the start and the first it rises from to the
+    /// end.
+    fn nearest_by_slope_tests(
+        &self,
+        x: &Point,
+        (lo, hi): (f64, f64),
+        window: &WindowSegments,
+    ) -> Option<(Best, (usize, usize))> {
         let mut tested = 0;
-        let falling = self.falling_prefix(x, &window, &mut tested);
-        let rising = self.rising_suffix(x, &window, falling, &mut tested);
+        let falling = self.falling_prefix(x, window, &mut tested);
+        let rising = self.rising_suffix(x, window, falling, &mut tested);
         let first = falling.saturating_sub(1);
         let end = (rising + 1).min(window.count);
         let mut best = Best {
@@ -149,7 +191,7 @@ impl Polyline {
             segment: window.first,
         };
         for q in first..end {
-            let (i, s0) = self.window_segment(&window, q);
+            let (i, s0) = self.window_segment(window, q);
             let (s, point) = self.project_on_segment(x, i, s0, lo, hi);
             let d2 = (x - point).norm_squared();
             if d2 < best.d2 {
@@ -164,13 +206,13 @@ impl Polyline {
         }
         let clear = best.d2 + TIE_MARGIN * (best.d2 + self.extent_squared);
         let farther = |q: usize| {
-            let (i, _) = self.window_segment(&window, q);
+            let (i, _) = self.window_segment(window, q);
             (x - self.vertices[i]).norm_squared() > clear
         };
         if (first > 0 && !farther(first)) || (end < window.count && !farther(end)) {
             return None;
         }
-        Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
+        Some((best, (falling, rising)))
     }
 
     /// How many segments at the window's start the distance from `x` surely falls along;
