@@ -8,7 +8,7 @@ use crate::limits::{Fault, ForceLimit, all_finite};
 use crate::path::{Point, Vector};
 use crate::pause::PauseClock;
 use crate::tank::{EnergyTank, StepWork};
-use crate::tracking::{Tracker, TrackingConfig};
+use crate::tracking::{Tracker, TrackerStep, TrackingConfig};
 
 /// Where the guidance field is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -127,11 +127,12 @@ impl Controller {
     pub fn tracker(&self) -> &Tracker {
         &self.tracker
     }
-    /// A copy of the tracker before a tick, when that tick will track the master's
-    /// position (not the proxy's); `None` otherwise. No allocation.
-    pub fn tick_tracker(&self) -> Option<Tracker> {
+    /// What decides the tracker's answers ([`Tracker::step`]) before a tick, when that
+    /// tick will track the master's position (not the proxy's); `None` otherwise. No
+    /// allocation.
+    pub fn tick_tracker(&self) -> Option<TrackerStep> {
         let tracks_master = self.field_at == FieldAt::Master || !self.fixture.uses_proxy();
-        tracks_master.then(|| self.tracker.clone())
+        tracks_master.then(|| self.tracker.step())
     }
     /// True while a demonstrated pause's dwell holds `v_d` at zero.
     pub fn in_pause(&self) -> bool {

@@ -57,6 +57,16 @@ impl TrackingConfig {
     }
 }
 
+/// A tracker's state that decides its answers, without its search hints
+/// ([`Tracker::step`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerStep {
+    config: TrackingConfig,
+    s: Option<f64>,
+    lost_ticks: u32,
+    reacquisitions: u64,
+}
+
 /// Times the window is slid forward or back before falling back to a global search.
 const MAX_WINDOW_SLIDES: usize = 4;
 
@@ -104,20 +114,32 @@ impl Tracker {
         self.reacquisitions
     }
 
-    /// True when `self` answers any query exactly as `other` does: the same configuration,
-    /// `s*` and count of lost ticks (re-acquisition counts may differ).
-    pub fn in_step_with(&self, other: &Tracker) -> bool {
+    /// What decides this tracker's next answers: a few words to keep from before an
+    /// update, where a clone would copy its search hints too.
+    pub fn step(&self) -> TrackerStep {
+        TrackerStep {
+            config: self.config,
+            s: self.s,
+            lost_ticks: self.lost_ticks,
+            reacquisitions: self.reacquisitions,
+        }
+    }
+
+    /// True when `self` answers any query exactly as the tracker `other` was taken from
+    /// does: the same configuration, `s*` and count of lost ticks (re-acquisition counts
+    /// may differ).
+    pub fn in_step_with(&self, other: &TrackerStep) -> bool {
         self.config == other.config && self.s == other.s && self.lost_ticks == other.lost_ticks
     }
 
     /// Takes the update another tracker made, `before` → `after`, when `self` was in step
     /// with `before` ([`Tracker::in_step_with`]): the update `self` would have made for the
-    /// same query, its re-acquisition count advanced as `before`'s was.
-    pub fn follow(&mut self, before: &Tracker, after: &Tracker) {
+    /// same query, its re-acquisition count advanced as `before`'s was. The other's memo
+    /// is not taken: it only speeds a search, and a tracker that follows seldom searches.
+    pub fn follow(&mut self, before: &TrackerStep, after: &Tracker) {
         debug_assert!(self.in_step_with(before));
         self.s = after.s;
         self.near = after.near;
-        self.memo = after.memo;
         self.lost_ticks = after.lost_ticks;
         self.reacquisitions += after.reacquisitions - before.reacquisitions;
     }

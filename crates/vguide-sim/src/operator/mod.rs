@@ -27,7 +27,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use vguide_core::path::{Curve, Path, Point, Vector};
 use vguide_core::speed::SpeedProfile;
-use vguide_core::tracking::{Tracker, TrackingConfig};
+use vguide_core::tracking::{Tracker, TrackerStep, TrackingConfig};
 
 use crate::error::SimError;
 use vguide_core::range::{Range, check};
@@ -84,7 +84,7 @@ pub struct Operator {
 #[derive(Debug, Clone, Copy)]
 pub struct Tracked<'a> {
     /// That tracker before its update.
-    pub before: &'a Tracker,
+    pub before: &'a TrackerStep,
     /// That tracker after it.
     pub after: &'a Tracker,
     /// The (wrapped) arclength it found, m.

@@ -387,6 +387,8 @@ impl Curve for Polyline {
         let (lo, hi, guesses) = self.window_near(s, half_width_m, guess);
         self.nearest_in_range_near(x, (lo, hi), guesses)
     }
+    // Kept out of line: inlined into every shape's tracker, it cost the circle's tick 2%.
+    #[inline(never)]
     fn nearest_in_window_remembering(
         &self,
         x: &Point,
