@@ -23,18 +23,8 @@ static WAVY: LazyLock<Polyline> = LazyLock::new(|| {
     Polyline::new(vertices, true).unwrap()
 });
 
-/// An open zigzag: 2 mm amplitude at a 5 mm wavelength over 0.1 m, 2e4 vertices, with
-/// many nearly equidistant stretches for a point a few mm off.
-static ZIGZAG: LazyLock<Polyline> = LazyLock::new(|| {
-    let n = 20_000;
-    let vertices = (0..n)
-        .map(|i| {
-            let x = 0.1 * i as f64 / (n - 1) as f64;
-            Point::new(x, 0.002 * (x * std::f64::consts::TAU / 0.005).sin(), 0.0)
-        })
-        .collect();
-    Polyline::new(vertices, false).unwrap()
-});
+/// An open zigzag of 2e4 vertices ([`vguide_testkit::guides::zigzag`]).
+static ZIGZAG: LazyLock<Polyline> = LazyLock::new(vguide_testkit::guides::zigzag);
 
 /// Brute force over the window: samples every quarter segment; `Some((s, d))` when the
 /// nearest sample is unique (every sample within 1e-7 m of it lies within three samples).
@@ -55,23 +45,8 @@ fn brute(path: &Polyline, x: &Point, lo: f64, hi: f64) -> Option<(f64, f64)> {
     unique.then_some((s_best, d_best))
 }
 
-/// An open hairpin: 1 mm out along x, a U-turn of 50 µm radius, 1 mm back, in 5 µm
-/// segments, so that one ±32-segment window can hold both legs, or the turn and a leg.
-static HAIRPIN: LazyLock<Polyline> = LazyLock::new(|| {
-    let (leg, radius, h) = (0.001, 5e-5, 5e-6);
-    let mut vertices: Vec<Point> = (0..=(leg / h) as usize)
-        .map(|k| Point::new(k as f64 * h, 0.0, 0.0))
-        .collect();
-    let turn = (std::f64::consts::PI * radius / h) as usize;
-    vertices.extend((1..turn).map(|k| {
-        let th = std::f64::consts::PI * k as f64 / turn as f64;
-        Point::new(leg + radius * th.sin(), radius * (1.0 - th.cos()), 0.0)
-    }));
-    vertices.extend(
-        (0..=(leg / h) as usize).map(|k| Point::new(leg - k as f64 * h, 2.0 * radius, 0.0)),
-    );
-    Polyline::new(vertices, false).unwrap()
-});
+/// An open hairpin in 5 µm segments ([`vguide_testkit::guides::hairpin`]).
+static HAIRPIN: LazyLock<Polyline> = LazyLock::new(vguide_testkit::guides::hairpin);
 
 /// The windowed searches at `x` over `[lo, hi]` against the scan.
 fn agree(path: &Polyline, x: &Point, lo: f64, hi: f64) -> Result<(), TestCaseError> {

@@ -13,6 +13,8 @@
 
 use vguide_core::prelude::*;
 
+pub mod guides;
+
 /// A controller with Table I gains unless told otherwise: the passive fixture with speed
 /// guidance, `k_c` = 50 1/m, a 1 cm end ramp, a 3.3 N force limit (PHANToM Omni), default
 /// tracking, the field at the master.
