@@ -257,6 +257,15 @@ impl Polyline {
         i
     }
 
+    /// Where a lookup near a projection with locator `near` starts: its segment, or the
+    /// shared hint when it has none.
+    fn segment_guess(&self, near: Locator) -> usize {
+        match near {
+            Locator::Segment(i) => i,
+            _ => self.segment_hint.load(Ordering::Relaxed),
+        }
+    }
+
     /// [`Polyline::segment_at`] searched from segment `guess` (any value gives the same
     /// answer; a good one, a few steps). Leaves the shared hint alone.
     fn segment_near(&self, s: f64, guess: usize) -> usize {
@@ -369,10 +378,7 @@ impl Curve for Polyline {
         (lo, hi)
     }
     fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
-        let guess = match near {
-            Locator::Segment(i) => i,
-            _ => self.segment_hint.load(Ordering::Relaxed),
-        };
+        let guess = self.segment_guess(near);
         let (lo, hi, guesses) = self.window_near(s, half_width_m, guess);
         self.nearest_in_range_near(x, (lo, hi), guesses)
     }
@@ -389,10 +395,7 @@ impl Curve for Polyline {
         if self.closed || self.search != WindowSearch::Slopes {
             return self.nearest_in_window(x, s, half_width_m, near);
         }
-        let guess = match near {
-            Locator::Segment(i) => i,
-            _ => self.segment_hint.load(Ordering::Relaxed),
-        };
+        let guess = self.segment_guess(near);
         let (lo, hi, k) = self.window_bounds(s, half_width_m, guess);
         // The last window's ends, a segment or two from this one's, unless the memo is
         // another polyline's.
