@@ -65,11 +65,17 @@ impl SimDevice {
     }
 
     /// Advances by `dt` seconds with the external force `force` (commanded + hand) held
-    /// constant. Without Coulomb friction each sub-step is the exact solution of the linear
-    /// dynamics, so `substeps = 1` is already exact; with friction the friction force is
-    /// re-evaluated at every sub-step.
+    /// constant. With Coulomb friction the friction force is re-evaluated at every one of
+    /// `substeps` sub-steps. Without it the dynamics are linear and the force is constant,
+    /// so the exact solution over the whole tick is taken in one step, whatever
+    /// `substeps` says: sub-steps of an exact solution compose to the same motion, and
+    /// differ from one step only by rounding.
     pub fn step(&mut self, force: &Vector, dt: f64, substeps: usize) {
-        let n = substeps.max(1);
+        let n = if self.params.coulomb_friction > 0.0 {
+            substeps.max(1)
+        } else {
+            1
+        };
         let h = dt / n as f64;
         let step = match self.step {
             Some(s) if s.h == h => s,

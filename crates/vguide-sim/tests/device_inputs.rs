@@ -27,6 +27,42 @@ fn exact_step_matches_the_closed_form_and_its_undamped_limit() {
 }
 
 #[test]
+fn a_friction_free_tick_is_the_exact_solution_whatever_its_substeps() {
+    let params = DeviceParams {
+        mass: 0.16,
+        damping: 0.35,
+        coulomb_friction: 0.0,
+    };
+    let (x0, v0) = (Point::new(0.01, -0.02, 0.03), Vector::new(0.1, -0.2, 0.05));
+    let f = Vector::new(0.3, 0.1, -0.4);
+    let (dt, ticks) = (1e-3, 250);
+    // m v̇ = f − b v from (x0, v0) with f held: the closed form at t.
+    let (tau, v_inf) = (params.mass / params.damping, f / params.damping);
+    let at = |t: f64| {
+        let decay = (-t / tau).exp();
+        (
+            x0 + v_inf * t + (v0 - v_inf) * tau * (1.0 - decay),
+            v_inf + (v0 - v_inf) * decay,
+        )
+    };
+    for substeps in [1, 4, 10] {
+        let mut d = SimDevice::new(params, x0, v0).unwrap();
+        for k in 1..=ticks {
+            d.step(&f, dt, substeps);
+            let (x, v) = at(k as f64 * dt);
+            assert!(
+                (d.position() - x).norm() < 1e-15,
+                "substeps {substeps}, tick {k}"
+            );
+            assert!(
+                (d.velocity() - v).norm() < 1e-14,
+                "substeps {substeps}, tick {k}"
+            );
+        }
+    }
+}
+
+#[test]
 fn coulomb_friction_holds_below_its_level_and_subtracts_above_it() {
     let params = DeviceParams {
         mass: 0.1,
