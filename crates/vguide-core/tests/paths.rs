@@ -1,6 +1,7 @@
 //! Path geometry: arclength parametrisation, tangent continuity, nearest points against
 //! brute force, windowed against global, rejection of degenerate input.
 
+use nalgebra::Unit;
 use proptest::prelude::*;
 use vguide_core::path::Locator;
 use vguide_core::prelude::*;
@@ -120,8 +121,10 @@ proptest! {
     }
 
     /// The shortcuts a tick takes are exact: the tangent at a tracked projection (found
-    /// from the segment or angle its search learnt) and the point and tangent found with one
-    /// lookup are bit for bit what `tangent(s)` and `point(s)` give.
+    /// from the segment its search learnt) and the point and tangent found with one lookup
+    /// are bit for bit what `tangent(s)` and `point(s)` give. On a circle the projection's
+    /// tangent is taken from the direction of its own point, and agrees with `tangent(s)`
+    /// to the rounding of the angle.
     #[test]
     fn tangent_at_a_projection_and_point_and_tangent_are_exactly_the_lookups(
         which in 0usize..5,
@@ -133,11 +136,18 @@ proptest! {
         let mut tracker = Tracker::new(TrackingConfig::default()).unwrap();
         let s0 = start * path.length();
         let mut x = path.point(s0) + Vector::from(offset);
+        let same = |a: Unit<Vector>, b: Unit<Vector>| match path {
+            // `tangent(s)` takes the angle back from `s / r`, itself rounded: a few ulps
+            // of 2π (8.9e-16 each) apart.
+            Path::Circle(_) => (a.into_inner() - b.into_inner()).norm() <= 1e-14,
+            _ => a == b,
+        };
         for _ in 0..60 {
             let p = tracker.update(path, &x);
-            prop_assert_eq!(path.tangent_at(&p), path.tangent(p.s), "{:?} at s = {}", path, p.s);
+            let (at, looked_up) = (path.tangent_at(&p), path.tangent(p.s));
+            prop_assert!(same(at, looked_up), "{:?} at s = {}: {:?} against {:?}", path, p.s, at, looked_up);
             let global = path.nearest(&x);
-            prop_assert_eq!(path.tangent_at(&global), path.tangent(global.s));
+            prop_assert!(same(path.tangent_at(&global), path.tangent(global.s)));
             let (point, tangent) = path.point_and_tangent(p.s + step[0]);
             prop_assert_eq!(point, path.point(p.s + step[0]));
             prop_assert_eq!(tangent, path.tangent(p.s + step[0]));

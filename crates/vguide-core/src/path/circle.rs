@@ -122,17 +122,19 @@ impl Curve for Circle {
     fn nearest(&self, x: &Point) -> Projection {
         let r = x - self.center;
         let (u, v) = (r.dot(&self.e1), r.dot(&self.e2));
+        let rho_squared = u * u + v * v;
         // At the axis every point is equally near; angle 0 is as good as any.
-        let th = if u * u + v * v < 1e-30 {
-            0.0
+        let (th, cos, sin) = if rho_squared < 1e-30 {
+            (0.0, 1.0, 0.0)
         } else {
             // `atan2` lies in [−π, π], where this is exactly `rem_euclid(TAU)` without
-            // its `fmod`.
+            // its `fmod`. The nearest point's direction is `(u, v)` itself: its cosine
+            // and sine are read off it (to an ulp or two), not taken of the angle again.
             let th = v.atan2(u);
-            if th < 0.0 { th + TAU } else { th }
+            let rho = rho_squared.sqrt();
+            (if th < 0.0 { th + TAU } else { th }, u / rho, v / rho)
         };
         let s = self.wrap(th * self.radius);
-        let (cos, sin) = self.angle(s);
         let point = self.point_at_angle(cos, sin);
         Projection {
             s,

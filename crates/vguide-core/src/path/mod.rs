@@ -44,7 +44,7 @@ pub struct Projection {
 
 /// Where on its curve a projection landed, beyond its arclength. A curve checks that it
 /// still fits the projection's `s` before it uses it, and otherwise looks `s` up again, so
-/// the tangent it gives is the same either way.
+/// the tangent it gives is the same either way (on a circle, the same to rounding).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Locator {
     /// Nothing known: the tangent is looked up from `s`.
@@ -52,13 +52,15 @@ pub enum Locator {
     None,
     /// The polyline segment that holds the point.
     Segment(usize),
-    /// A circle's angle `s / r` at arclength `s`, as its cosine and sine.
+    /// A circle's angle `s / r` at arclength `s`, as its cosine and sine: those of the
+    /// projected point's direction from the centre, which equal `cos(s / r)` and
+    /// `sin(s / r)` to an ulp or two.
     Angle {
         /// The arclength they were taken at, m.
         s: f64,
-        /// `cos(s / r)`.
+        /// `cos(s / r)`, to rounding.
         cos: f64,
-        /// `sin(s / r)`.
+        /// `sin(s / r)`, to rounding.
         sin: f64,
     },
 }
@@ -74,7 +76,8 @@ pub trait Curve {
     /// The unit tangent at `s`, continuous in `s`.
     fn tangent(&self, s: f64) -> Unit<Vector>;
     /// The unit tangent at a projection's `s`: exactly `tangent(p.s)`, found with what the
-    /// search learnt (its [`Locator`]) where the curve can.
+    /// search learnt (its [`Locator`]) where the curve can. A circle takes it from the
+    /// projected point's own direction, which agrees with `tangent(p.s)` to rounding.
     fn tangent_at(&self, p: &Projection) -> Unit<Vector> {
         self.tangent(p.s)
     }
