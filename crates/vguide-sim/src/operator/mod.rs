@@ -32,7 +32,9 @@ use vguide_core::tracking::{Tracker, TrackerStep, TrackingConfig};
 use crate::error::SimError;
 use vguide_core::range::{Range, check};
 
+mod oscillator;
 mod population;
+use oscillator::Oscillator;
 pub use population::{OperatorParams, Population, Spread};
 
 /// What an operator takes from a pass when it ends.
@@ -73,10 +75,10 @@ pub struct Operator {
     noise_alpha: f64,
     noise_scale: f64,
     tremor_direction: Unit<Vector>,
-    tremor_phase: f64,
+    /// `sin(2π f_tr t + φ)` at this tick's `t`.
+    tremor: Oscillator,
     rng: ChaCha8Rng,
     fit: [f64; 5],
-    t: f64,
     pass_started: bool,
 }
 
@@ -144,10 +146,9 @@ impl Operator {
             // A first-order low-pass of white noise of variance (2 − α)/α has unit variance.
             noise_scale: ((2.0 - noise_alpha) / noise_alpha).sqrt(),
             tremor_direction,
-            tremor_phase,
+            tremor: Oscillator::new(tremor_phase, TAU * params.tremor_frequency * dt),
             rng,
             fit: [0.0; 5],
-            t: 0.0,
             pass_started: false,
         })
     }
@@ -302,8 +303,7 @@ impl Operator {
             self.intent = self.intent.min(l - s_start);
         }
         let s_e = s_start + self.intent;
-        let tremor = self.tremor_direction.as_ref()
-            * (p.tremor_amplitude * (TAU * p.tremor_frequency * self.t + self.tremor_phase).sin());
+        let tremor = self.tremor_direction.as_ref() * (p.tremor_amplitude * self.tremor.next());
         let (on_path, tangent_e) = path.point_and_tangent(s_e);
         let x_e = on_path + tremor;
         let v_e = tangent_e.as_ref() * v_int;
@@ -344,7 +344,6 @@ impl Operator {
         {
             *acc += x;
         }
-        self.t += dt;
         voluntary + noise
     }
 
