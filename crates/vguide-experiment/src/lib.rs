@@ -339,14 +339,6 @@ pub fn run_experiment_reusing(
         .collect();
     let total = blocks.len() * (spec.trials + spec.config.protocol.retention_trials);
     let done = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| ExperimentError::Option {
-            name: "--threads",
-            value: threads.to_string(),
-            range: format!("a thread count the system allows ({e})"),
-        })?;
     let plan = Plan {
         spec,
         conditions: &conditions,
@@ -354,23 +346,25 @@ pub fn run_experiment_reusing(
         templates: &templates,
         freehand: &freehand,
     };
-    let results: Vec<Result<BlockOutput, ExperimentError>> = pool.install(|| {
-        blocks
-            .par_iter()
-            .map(|block| {
-                let trial_done = || {
-                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                    progress(d, total);
-                };
-                match reuse {
-                    Some(rows) if conditions[block.condition_index] == Condition::FREEHAND => {
-                        Ok(block::reused(rows, block, spec.trials, &trial_done))
-                    }
-                    _ => run_block(&plan, block, &trial_done),
-                }
-            })
-            .collect()
-    });
+    let run = |block: &Block| {
+        let trial_done = || {
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(d, total);
+        };
+        match reuse {
+            Some(rows) if conditions[block.condition_index] == Condition::FREEHAND => {
+                Ok(block::reused(rows, block, spec.trials, &trial_done))
+            }
+            _ => run_block(&plan, block, &trial_done),
+        }
+    };
+    // One thread runs the blocks here, in order: a sweep runs its points so, side by side
+    // on its own pool.
+    let results: Vec<Result<BlockOutput, ExperimentError>> = if threads == 1 {
+        blocks.iter().map(run).collect()
+    } else {
+        thread_pool(threads)?.install(|| blocks.par_iter().map(run).collect())
+    };
     let mut outcome = ExperimentOutcome {
         kind: spec.kind,
         conditions: conditions.clone(),
@@ -388,6 +382,18 @@ pub fn run_experiment_reusing(
         outcome.fading.extend(block.fading);
     }
     Ok(outcome)
+}
+
+/// A pool of `threads` workers (0: one per core), or the `--threads` error.
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, ExperimentError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| ExperimentError::Option {
+            name: "--threads",
+            value: threads.to_string(),
+            range: format!("a thread count the system allows ({e})"),
+        })
 }
 
 fn build(

@@ -1,5 +1,9 @@
 //! Parameter sweeps: an experiment run at every point of a grid over config keys.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
 use crate::config::{ExperimentConfig, set_key};
 use crate::error::ExperimentError;
 use crate::report::{ConditionSummary, summarise};
@@ -77,6 +81,11 @@ pub struct SweepPoint {
 
 /// Runs `base` at every grid point (the first axis varies slowest), or with `shard` at
 /// that shard's points only; `progress(done, total)` counts grid points.
+///
+/// Points run side by side, one thread each, on a pool of `threads`: a point's subjects
+/// finish at different times, and a whole point per thread keeps every thread busy until
+/// the last few points. A point's result depends only on the seed and its config, so the
+/// order they run in changes nothing.
 pub fn run_sweep(
     base_spec: &ExperimentSpec,
     base_table: &toml::Table,
@@ -86,16 +95,73 @@ pub fn run_sweep(
     shard: Option<crate::shard::Shard>,
 ) -> Result<Vec<SweepPoint>, ExperimentError> {
     let grid: usize = axes.iter().map(|a| a.values.len()).product();
-    let indices: Vec<usize> = (0..grid)
+    let base_spec = with_guide(base_spec)?;
+    // Every point's config is resolved before any runs: a bad key stops the sweep here.
+    let pending = (0..grid)
         .filter(|i| shard.is_none_or(|s| s.holds(*i)))
-        .collect();
-    let total = indices.len();
+        .map(|index| Pending::new(&base_spec, base_table, axes, index))
+        .collect::<Result<Vec<_>, _>>()?;
+    let total = pending.len();
+    let done = AtomicUsize::new(0);
+    let point_done = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
     let mut points = Vec::with_capacity(total);
+    let mut pending = pending.into_iter();
     // When no axis is read by the freehand condition, its trials are the same at every
-    // point: they run at the first point that runs, and are taken from there after.
-    let freehand_fixed = axes.iter().all(|a| crate::config::freehand_ignores(&a.key));
+    // point: they run at the first point that runs (on every thread), and are taken from
+    // there after.
     let mut freehand: Option<Vec<crate::TrialRow>> = None;
-    for (done, index) in indices.into_iter().enumerate() {
+    if axes.iter().all(|a| crate::config::freehand_ignores(&a.key)) {
+        for point in pending.by_ref() {
+            let (point, rows) = point.run(threads, None);
+            point_done();
+            points.push(point);
+            if rows.is_some() {
+                freehand = rows;
+                break;
+            }
+        }
+    }
+    let rest: Vec<Pending> = pending.collect();
+    let pool = crate::thread_pool(threads)?;
+    points.extend(pool.install(|| {
+        rest.into_par_iter()
+            .map(|point| {
+                let (point, _) = point.run(1, freehand.as_deref());
+                point_done();
+                point
+            })
+            .collect::<Vec<_>>()
+    }));
+    Ok(points)
+}
+
+/// The spec with test 3's synthesised guide written once, up front, so that points
+/// running side by side do not each write it.
+fn with_guide(spec: &ExperimentSpec) -> Result<ExperimentSpec, ExperimentError> {
+    let mut spec = spec.clone();
+    if spec.kind == crate::ExperimentKind::Trajectory && spec.guide.is_none() {
+        spec.guide = Some(crate::protocol::synthesise_demonstration(
+            spec.seed,
+            &spec.work_dir.join("demonstration.guide.json"),
+        )?);
+    }
+    Ok(spec)
+}
+
+/// A grid point not yet run: its axis values, and its spec or why its config is invalid.
+struct Pending {
+    index: usize,
+    values: Vec<f64>,
+    spec: Result<ExperimentSpec, String>,
+}
+
+impl Pending {
+    fn new(
+        base_spec: &ExperimentSpec,
+        base_table: &toml::Table,
+        axes: &[Axis],
+        index: usize,
+    ) -> Result<Self, ExperimentError> {
         let mut rest = index;
         let mut values = vec![0.0; axes.len()];
         for (i, axis) in axes.iter().enumerate().rev() {
@@ -112,35 +178,45 @@ pub fn run_sweep(
             .map(|(a, v)| format!("{}={v}", a.key))
             .collect::<Vec<_>>()
             .join(", ");
-        let summary = match ExperimentConfig::from_table(table, std::path::Path::new(&label)) {
-            Ok(mut config) => {
+        let spec = ExperimentConfig::from_table(table, std::path::Path::new(&label))
+            .map(|mut config| {
                 // A sweep ranks the training trials; it runs no retention block.
                 config.protocol.retention_trials = 0;
-                let spec = ExperimentSpec {
+                ExperimentSpec {
                     config,
                     traced_subjects: 0,
                     ..base_spec.clone()
-                };
-                match run_experiment_reusing(&spec, threads, &|_, _| {}, freehand.as_deref()) {
-                    Ok(outcome) => {
-                        if freehand_fixed && freehand.is_none() {
-                            freehand = Some(outcome.rows.clone());
-                        }
-                        Ok(summarise(&outcome, spec.seed))
-                    }
-                    Err(e) => Err(e.to_string()),
                 }
-            }
-            Err(e) => Err(e.to_string()),
-        };
-        points.push(SweepPoint {
+            })
+            .map_err(|e| e.to_string());
+        Ok(Self {
             index,
             values,
-            summary,
-        });
-        progress(done + 1, total);
+            spec,
+        })
     }
-    Ok(points)
+
+    /// Runs the point on `threads`, reusing `freehand`'s rows where given; also returns
+    /// the point's own rows when it ran.
+    fn run(
+        self,
+        threads: usize,
+        freehand: Option<&[crate::TrialRow]>,
+    ) -> (SweepPoint, Option<Vec<crate::TrialRow>>) {
+        let (summary, rows) = match &self.spec {
+            Ok(spec) => match run_experiment_reusing(spec, threads, &|_, _| {}, freehand) {
+                Ok(outcome) => (Ok(summarise(&outcome, spec.seed)), Some(outcome.rows)),
+                Err(e) => (Err(e.to_string()), None),
+            },
+            Err(e) => (Err(e.clone()), None),
+        };
+        let point = SweepPoint {
+            index: self.index,
+            values: self.values,
+            summary,
+        };
+        (point, rows)
+    }
 }
 
 /// A condition's statistics at a grid point, where the point ran.
