@@ -71,21 +71,18 @@ impl SimDevice {
     /// `substeps` says: sub-steps of an exact solution compose to the same motion, and
     /// differ from one step only by rounding.
     pub fn step(&mut self, force: &Vector, dt: f64, substeps: usize) {
-        let n = if self.params.coulomb_friction > 0.0 {
-            substeps.max(1)
-        } else {
-            1
-        };
-        let h = dt / n as f64;
-        let step = match self.step {
-            Some(s) if s.h == h => s,
-            _ => LinearStep::new(self.params.mass, self.params.damping, h),
-        };
-        self.step = Some(step);
+        if self.params.coulomb_friction <= 0.0 {
+            let (dx, v) = self.linear_step(dt).apply(&self.velocity, force);
+            self.position += dx;
+            self.velocity = v;
+            return;
+        }
+        let n = substeps.max(1);
+        let step = self.linear_step(dt / n as f64);
         for _ in 0..n {
             let f = force - self.friction(force);
             let (dx, v) = step.apply(&self.velocity, &f);
-            if self.params.coulomb_friction > 0.0 && v.dot(&self.velocity) < 0.0 {
+            if v.dot(&self.velocity) < 0.0 {
                 // Friction cannot reverse the motion within a sub-step: stop instead.
                 self.position += dx * 0.5;
                 self.velocity = Vector::zeros();
@@ -96,11 +93,20 @@ impl SimDevice {
         }
     }
 
+    /// The exact step's coefficients for a step of `h`, kept while `h` stays the same.
+    fn linear_step(&mut self, h: f64) -> LinearStep {
+        match self.step {
+            Some(step) if step.h == h => step,
+            _ => {
+                let step = LinearStep::new(self.params.mass, self.params.damping, h);
+                self.step = Some(step);
+                step
+            }
+        }
+    }
+
     fn friction(&self, force: &Vector) -> Vector {
         let mu = self.params.coulomb_friction;
-        if mu == 0.0 {
-            return Vector::zeros();
-        }
         let speed = self.velocity.norm();
         if speed > STICK_SPEED {
             self.velocity * (mu / speed)
