@@ -77,3 +77,38 @@ fn only_fixture_gains_freehand_never_reads_are_reused() {
         assert!(!freehand_ignores(key), "{key}");
     }
 }
+
+/// Grid points run side by side on the sweep's threads; whatever their number, the points
+/// come back in grid order (the first axis slowest) with the same summaries, and the
+/// progress counts every point once.
+#[test]
+fn a_sweep_gives_the_same_points_in_grid_order_on_any_number_of_threads() {
+    let base = spec("vguide-test-sweep-threads");
+    // The first grid reuses freehand's trials (its axes are gains freehand never reads);
+    // the second cannot (freehand's metrics read k_c), so every point runs in parallel.
+    for axes in [
+        ["k_tau=0.2:0.8:2", "k_sv=5:30:2"],
+        ["k_c=100:400:2", "k_sv=5:30:2"],
+    ] {
+        let axes: Vec<_> = axes.iter().map(|a| parse_axis(a).unwrap()).collect();
+        let runs: Vec<_> = [1, 3]
+            .into_iter()
+            .map(|threads| {
+                let seen = std::sync::Mutex::new(Vec::new());
+                let record = |done: usize, total: usize| seen.lock().unwrap().push((done, total));
+                let points = run_sweep(&base, &defaults(), &axes, threads, &record, None).unwrap();
+                let mut seen = seen.into_inner().unwrap();
+                seen.sort();
+                assert_eq!(seen, (1..=4).map(|d| (d, 4)).collect::<Vec<_>>());
+                points
+            })
+            .collect();
+        for (i, (one, three)) in runs[0].iter().zip(&runs[1]).enumerate() {
+            let grid = vec![axes[0].values[i / 2], axes[1].values[i % 2]];
+            assert_eq!((one.index, &one.values), (i, &grid));
+            assert_eq!((three.index, &three.values), (i, &grid));
+            assert!(one.summary.is_ok(), "{:?}", one.summary);
+            assert_eq!(one.summary, three.summary, "at {grid:?}");
+        }
+    }
+}
