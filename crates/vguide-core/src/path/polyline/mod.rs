@@ -270,21 +270,25 @@ impl Polyline {
     /// answer; a good one, a few steps). Leaves the shared hint alone.
     fn segment_near(&self, s: f64, guess: usize) -> usize {
         let s = self.wrap(s);
-        let last = self.segment_count() - 1;
-        let contains = |i: usize| {
-            (self.cumulative_s[i] <= s || i == 0) && (s < self.cumulative_s[i + 1] || i == last)
-        };
+        let c = self.cumulative_s.as_slice();
+        let last = c.len() - 2;
         let guess = guess.min(last);
-        let near = [guess, guess.saturating_sub(1), (guess + 1).min(last)];
-        match near.into_iter().find(|&i| contains(i)) {
-            Some(i) => i,
-            None => {
-                // Gallop from the guess: the same partition point as a search of the
-                // whole table, found in a few steps when `s` is near the guess.
-                crate::lookup::partition_from(&self.cumulative_s, guess, s)
-                    .saturating_sub(1)
-                    .min(last)
-            }
+        // Segment `i` holds `s` in `[c_i, c_{i+1})`; the first also holds what lies below
+        // it, the last what lies at or past its end. Servo-rate lookups land on the guess
+        // or a neighbour almost always.
+        let holds = |i: usize| (i == 0 || c[i] <= s) && (i == last || s < c[i + 1]);
+        if holds(guess) {
+            guess
+        } else if guess > 0 && holds(guess - 1) {
+            guess - 1
+        } else if guess < last && holds(guess + 1) {
+            guess + 1
+        } else {
+            // Gallop from the guess: the same partition point as a search of the whole
+            // table, found in a few steps when `s` is near the guess.
+            crate::lookup::partition_from(c, guess, s)
+                .saturating_sub(1)
+                .min(last)
         }
     }
 
