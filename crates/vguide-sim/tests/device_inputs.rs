@@ -63,6 +63,89 @@ fn a_friction_free_tick_is_the_exact_solution_whatever_its_substeps() {
 }
 
 #[test]
+fn a_device_whose_period_changes_takes_the_exact_step_of_each() {
+    let params = DeviceParams {
+        mass: 0.16,
+        damping: 0.35,
+        coulomb_friction: 0.0,
+    };
+    let (x0, v0) = (Point::new(0.01, -0.02, 0.03), Vector::new(0.1, -0.2, 0.05));
+    let f = Vector::new(0.3, 0.1, -0.4);
+    let mut d = SimDevice::new(params, x0, v0).unwrap();
+    let (mut x, mut v) = (x0, v0);
+    for k in 0..40 {
+        let dt = if k % 3 == 0 { 2.5e-3 } else { 1e-3 };
+        d.step(&f, dt, 4);
+        let (dx, v_next) = exact_linear_step(params.mass, params.damping, &v, &f, dt);
+        (x, v) = (x + dx, v_next);
+        assert!((d.position() - x).norm() < 1e-15, "tick {k}, dt {dt}");
+        assert!((d.velocity() - v).norm() < 1e-15, "tick {k}, dt {dt}");
+    }
+}
+
+#[test]
+fn friction_decelerates_a_coasting_device_at_its_level_over_time() {
+    // No damping: while it moves, friction is the constant μ against the motion, so the
+    // speed falls by μ/m = 1 m/s², sub-step after sub-step.
+    let params = DeviceParams {
+        mass: 0.1,
+        damping: 0.0,
+        coulomb_friction: 0.1,
+    };
+    let mut d = SimDevice::new(params, Point::origin(), Vector::new(0.05, 0.0, 0.0)).unwrap();
+    for _ in 0..20 {
+        d.step(&Vector::zeros(), 1e-3, 4);
+    }
+    assert!((d.velocity().x - 0.03).abs() < 1e-12, "{}", d.velocity().x);
+    // x = v0 t − ½ a t².
+    assert!((d.position().x - (0.05 * 0.02 - 0.5 * 0.02 * 0.02)).abs() < 1e-12);
+}
+
+#[test]
+fn a_device_breaks_away_from_rest_with_the_force_beyond_static_friction() {
+    let params = DeviceParams {
+        mass: 0.1,
+        damping: 0.5,
+        coulomb_friction: 0.2,
+    };
+    let mut d = SimDevice::new(params, Point::origin(), Vector::zeros()).unwrap();
+    let f = Vector::new(0.45, 0.0, 0.0);
+    d.step(&f, 1e-3, 1);
+    // At rest static friction takes μ of the push; what is left accelerates it.
+    let (dx, v) = exact_linear_step(
+        0.1,
+        0.5,
+        &Vector::zeros(),
+        &Vector::new(0.25, 0.0, 0.0),
+        1e-3,
+    );
+    assert!((d.velocity() - v).norm() < 1e-18 && (d.position().coords - dx).norm() < 1e-18);
+}
+
+#[test]
+fn friction_that_would_reverse_a_substep_stops_the_device_half_way() {
+    let params = DeviceParams {
+        mass: 0.1,
+        damping: 0.0,
+        coulomb_friction: 0.1,
+    };
+    let v0 = Vector::new(4e-4, 0.0, 0.0);
+    let mut d = SimDevice::new(params, Point::origin(), v0).unwrap();
+    d.step(&Vector::zeros(), 1e-3, 1);
+    // Under μ against it the step would end at 4e-4 − 1e-3 m/s, reversed: the device
+    // stops instead, having moved half that step's displacement.
+    let (dx, v) = exact_linear_step(0.1, 0.0, &v0, &Vector::new(-0.1, 0.0, 0.0), 1e-3);
+    assert!(v.x < 0.0);
+    assert_eq!(d.velocity(), Vector::zeros());
+    assert!(
+        (d.position().x - 0.5 * dx.x).abs() < 1e-20,
+        "{} against {}",
+        d.position().x,
+        0.5 * dx.x
+    );
+}
+
+#[test]
 fn coulomb_friction_holds_below_its_level_and_subtracts_above_it() {
     let params = DeviceParams {
         mass: 0.1,
