@@ -26,15 +26,31 @@ fn exact_step_matches_the_closed_form_and_its_undamped_limit() {
     assert!((dx_small - dx0).norm() < 1e-12);
 }
 
-#[test]
-fn a_friction_free_tick_is_the_exact_solution_whatever_its_substeps() {
+/// A friction-free device, its start `(x0, v0)` and a held force `f`.
+fn friction_free() -> (DeviceParams, Point, Vector, Vector) {
     let params = DeviceParams {
         mass: 0.16,
         damping: 0.35,
         coulomb_friction: 0.0,
     };
     let (x0, v0) = (Point::new(0.01, -0.02, 0.03), Vector::new(0.1, -0.2, 0.05));
-    let f = Vector::new(0.3, 0.1, -0.4);
+    (params, x0, v0, Vector::new(0.3, 0.1, -0.4))
+}
+
+/// An undamped device coasting at 0.05 m/s along x under μ = 0.1 N of Coulomb friction
+/// (μ/m = 1 m/s²).
+fn coasting_device() -> SimDevice {
+    let params = DeviceParams {
+        mass: 0.1,
+        damping: 0.0,
+        coulomb_friction: 0.1,
+    };
+    SimDevice::new(params, Point::origin(), Vector::new(0.05, 0.0, 0.0)).unwrap()
+}
+
+#[test]
+fn a_friction_free_tick_is_the_exact_solution_whatever_its_substeps() {
+    let (params, x0, v0, f) = friction_free();
     let (dt, ticks) = (1e-3, 250);
     // m v̇ = f − b v from (x0, v0) with f held: the closed form at t.
     let (tau, v_inf) = (params.mass / params.damping, f / params.damping);
@@ -64,13 +80,7 @@ fn a_friction_free_tick_is_the_exact_solution_whatever_its_substeps() {
 
 #[test]
 fn a_device_whose_period_changes_takes_the_exact_step_of_each() {
-    let params = DeviceParams {
-        mass: 0.16,
-        damping: 0.35,
-        coulomb_friction: 0.0,
-    };
-    let (x0, v0) = (Point::new(0.01, -0.02, 0.03), Vector::new(0.1, -0.2, 0.05));
-    let f = Vector::new(0.3, 0.1, -0.4);
+    let (params, x0, v0, f) = friction_free();
     let mut d = SimDevice::new(params, x0, v0).unwrap();
     let (mut x, mut v) = (x0, v0);
     for k in 0..40 {
@@ -87,12 +97,7 @@ fn a_device_whose_period_changes_takes_the_exact_step_of_each() {
 fn friction_decelerates_a_coasting_device_at_its_level_over_time() {
     // No damping: while it moves, friction is the constant μ against the motion, so the
     // speed falls by μ/m = 1 m/s², sub-step after sub-step.
-    let params = DeviceParams {
-        mass: 0.1,
-        damping: 0.0,
-        coulomb_friction: 0.1,
-    };
-    let mut d = SimDevice::new(params, Point::origin(), Vector::new(0.05, 0.0, 0.0)).unwrap();
+    let mut d = coasting_device();
     for _ in 0..20 {
         d.step(&Vector::zeros(), 1e-3, 4);
     }
@@ -173,12 +178,7 @@ fn coulomb_friction_holds_below_its_level_and_subtracts_above_it() {
 
 #[test]
 fn coulomb_friction_stops_a_coasting_device_without_reversing_it() {
-    let params = DeviceParams {
-        mass: 0.1,
-        damping: 0.0,
-        coulomb_friction: 0.1,
-    };
-    let mut d = SimDevice::new(params, Point::origin(), Vector::new(0.05, 0.0, 0.0)).unwrap();
+    let mut d = coasting_device();
     let mut min_v = f64::INFINITY;
     for _ in 0..200 {
         d.step(&Vector::zeros(), 1e-3, 4);
