@@ -64,7 +64,7 @@ pub fn run(args: &Args) -> Result<()> {
     })?;
     let f = report.held_force_n;
     println!(
-        "crtk-sim: {} ticks, {} samples published, {} servo_cf applied ({} refused as non-finite), {} servo_cp followed ({} refused), {} enables, largest force {:.3} N, command held at the end [{:.4}, {:.4}, {:.4}] N",
+        "crtk-sim: {} ticks, {} samples published, {} servo_cf applied ({} refused as non-finite), {} servo_cp followed ({} refused), {} enables, largest force {:.3} N, command held at the end [{:.4}, {:.4}, {:.4}] N; ticks started up to {:.1} ms late",
         report.ticks,
         report.published,
         report.commands,
@@ -75,7 +75,8 @@ pub fn run(args: &Args) -> Result<()> {
         report.max_force_n,
         f.x,
         f.y,
-        f.z
+        f.z,
+        report.max_lateness_us / 1e3
     );
     if let Some(p) = report.held_target {
         println!(

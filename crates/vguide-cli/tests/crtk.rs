@@ -30,6 +30,17 @@ fn rms_at_shift(a: &[TickRecord], b: &[TickRecord], shift: i64) -> f64 {
     (pairs.iter().sum::<f64>() / pairs.len() as f64).sqrt()
 }
 
+/// How late crtk-sim's latest tick started, µs, from its closing line.
+fn lateness_us(stdout: &[u8]) -> f64 {
+    let text = String::from_utf8_lossy(stdout);
+    let ms = text
+        .split("ticks started up to ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|ms| ms.parse::<f64>().ok());
+    1e3 * ms.unwrap_or_else(|| panic!("no lateness in crtk-sim's report: {text}"))
+}
+
 #[test]
 fn crtk_sim_and_run_close_the_loop_over_dds_like_the_built_in_device() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -37,9 +48,11 @@ fn crtk_sim_and_run_close_the_loop_over_dds_like_the_built_in_device() {
     let config = scenario(&dir, 10.0, 250.0, 3.3);
     // This VM stalls a process now and then for 20 to 67 ms. Over DDS the device goes on
     // holding the last force meanwhile (the link thread zeroes it after 10 ms of
-    // silence, if the link thread itself was not stalled too), so a stalled run is not
-    // the guided motion this test compares: it is run again, at most three times in all,
-    // and a failure without a stall fails at once.
+    // silence, if the link thread itself was not stalled too), and a stalled crtk-sim
+    // runs the ticks it missed back to back. Either way a stalled run is not the guided
+    // motion this test compares: it is run again, at most three times in all. A stall is
+    // a tick period of vguide's, or a tick start of crtk-sim's, 10 ms or more late, the
+    // link's own silence limit. A failure without a stall fails at once.
     let mut attempt = 0;
     let (over_dds, sim_out) = loop {
         attempt += 1;
@@ -65,21 +78,19 @@ fn crtk_sim_and_run_close_the_loop_over_dds_like_the_built_in_device() {
         } else {
             Vec::new()
         };
-        let stall = ticks.iter().map(|r| r.period_us).fold(0.0, f64::max);
-        if out.status.success() && stall < 20_000.0 {
+        let period = ticks.iter().map(|r| r.period_us).fold(0.0, f64::max);
+        let stalls = [period - 1_000.0, lateness_us(&sim_out.stdout)];
+        println!(
+            "attempt {attempt}: vguide's longest period {:.1} ms, crtk-sim's latest tick {:.1} ms",
+            period / 1e3,
+            stalls[1] / 1e3
+        );
+        let stalled = stalls.iter().any(|&late| late >= 10_000.0);
+        if out.status.success() && !stalled {
             break (ticks, sim_out);
         }
-        assert!(
-            stall >= 20_000.0 && attempt < 3,
-            "attempt {attempt}: {}",
-            text(&out)
-        );
-        println!(
-            "attempt {attempt}: a {:.0} ms stall, run again",
-            stall / 1e3
-        );
+        assert!(stalled && attempt < 3, "attempt {attempt}: {}", text(&out));
     };
-
     let local_log = dir.join("sim.mcap");
     let local = vguide()
         .args(["run", "--device", "sim", "--quiet", "--realtime", "off"])

@@ -92,6 +92,10 @@ pub struct PeerReport {
     pub held_target: Option<Point>,
     /// Times the device was enabled.
     pub enables: u64,
+    /// The most any tick started after its scheduled time, µs: a stall of this process.
+    /// Ticks missed in a stall run back to back afterwards, so the device's motion is not
+    /// the real-time one while it lasts.
+    pub max_lateness_us: f64,
 }
 
 struct Topics {
@@ -305,6 +309,8 @@ pub fn serve<D: HapticDevice, F: FnMut() -> D>(
         served.report.ticks += 1;
         next += period;
         clock.sleep_until(next);
+        let late = clock.now().saturating_sub(next).as_secs_f64() * 1e6;
+        served.report.max_lateness_us = served.report.max_lateness_us.max(late);
     }
     if let Some(d) = served.device.as_mut() {
         let _ = d.disable();
