@@ -36,6 +36,28 @@ fn shapes() -> Vec<Path> {
     ]
 }
 
+/// `window` with its `s` (and its locator's) replaced by `range`'s where `path` is a
+/// circle and they differ by rounding only: by at most 1e-15 m (18 ulps of its length).
+fn forget_rounding(path: &Path, window: Projection, range: &Projection) -> Projection {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15;
+    match (path, window.locator, range.locator) {
+        (Path::Circle(_), Locator::Angle { s, cos, sin }, Locator::Angle { s: s_range, .. })
+            if close(window.s, range.s) && close(s, s_range) =>
+        {
+            Projection {
+                s: range.s,
+                locator: Locator::Angle {
+                    s: s_range,
+                    cos,
+                    sin,
+                },
+                ..window
+            }
+        }
+        _ => window,
+    }
+}
+
 #[test]
 fn parametrisation_is_by_arclength_and_tangent_is_its_derivative() {
     for path in shapes() {
@@ -157,7 +179,8 @@ proptest! {
 
     /// The tracker's window search starts its lookups at the last projection's locator;
     /// whatever that locator says (right, stale or none), the answer is bit for bit the
-    /// search of `tracking_window` by `nearest_in_range`.
+    /// search of `tracking_window` by `nearest_in_range`, but on a circle, which turns
+    /// from the locator's angle: there `s` may differ by rounding (1e-15 m).
     #[test]
     fn window_search_from_any_locator_is_the_range_search(
         which in 0usize..5,
@@ -176,7 +199,8 @@ proptest! {
             let range = path.nearest_in_range(&x, lo, hi);
             let stale = Locator::Segment(stale.wrapping_mul(k + 1) % 2048);
             for near in [last.locator, Locator::None, stale] {
-                prop_assert_eq!(path.nearest_in_window(&x, s, w, near), range, "{:?}", near);
+                let window = path.nearest_in_window(&x, s, w, near);
+                prop_assert_eq!(forget_rounding(path, window, &range), range, "{:?}", near);
             }
             last = range;
             s = path.wrap(range.s);

@@ -147,4 +147,80 @@ impl Curve for Circle {
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
         window_from_global(self, x, s_lo, s_hi)
     }
+    /// From the last projection's angle, when `near` holds it at `s`: the turn to the new
+    /// point's direction, without `atan2` ([`Circle::turned_from`]). Otherwise, and for
+    /// turns too large for that, the range search.
+    fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
+        if let Locator::Angle { s: at, cos, sin } = near {
+            if at == s {
+                if let Some(p) = self.turned_from(x, s, (cos, sin), half_width_m) {
+                    return p;
+                }
+            }
+        }
+        let (lo, hi) = self.tracking_window(s, half_width_m);
+        self.nearest_in_range(x, lo, hi)
+    }
+}
+
+/// The largest turn, as its sine, that [`asin_of_small`] takes: its series then
+/// leaves under 1e-18 of the turn.
+const MAX_SERIES_TURN: f64 = 1.0 / 128.0;
+
+/// `asin(t)` for `|t| <= MAX_SERIES_TURN` by its series to `t⁷`; the first term left out,
+/// `35 t⁹ / 1152`, is below `4e-19 |t|` there.
+fn asin_of_small(t: f64) -> f64 {
+    let t2 = t * t;
+    t * (1.0 + t2 * (1.0 / 6.0 + t2 * (3.0 / 40.0 + t2 * (5.0 / 112.0))))
+}
+
+impl Circle {
+    /// The nearest point to `x` from a known projection at arclength `s` whose direction
+    /// from the centre is `(cos, sin)`: `s` plus the radius times the turn between that
+    /// direction and `x`'s, its sine read off their cross product. Found only for a
+    /// turn of less than a quarter circle, either way, with a sine of at most `1/128` (a step of
+    /// `r/128` a tick), that stays within `half_width_m` of `s`, where it is the range
+    /// search's answer (the same point and distance; `s` to rounding, about 1e-17 m a
+    /// tick); `None` otherwise, and on the axis.
+    fn turned_from(
+        &self,
+        x: &Point,
+        s: f64,
+        (cos, sin): (f64, f64),
+        half_width_m: f64,
+    ) -> Option<Projection> {
+        let r = x - self.center;
+        let (u, v) = (r.dot(&self.e1), r.dot(&self.e2));
+        let rho_squared = u * u + v * v;
+        // On the axis (or for a non-finite point, where the comparison fails) there is
+        // no direction to turn to.
+        let off_axis = rho_squared >= 1e-30;
+        if !off_axis {
+            return None;
+        }
+        let rho = rho_squared.sqrt();
+        let (c, sn) = (u / rho, v / rho);
+        let (turn_sin, turn_cos) = (cos * sn - sin * c, cos * c + sin * sn);
+        let small_forward_turn = turn_cos > 0.0 && turn_sin.abs() <= MAX_SERIES_TURN;
+        if !small_forward_turn {
+            return None;
+        }
+        let step = self.radius * asin_of_small(turn_sin);
+        if step.abs() > half_width_m {
+            return None;
+        }
+        let s = s + step;
+        let point = self.point_at_angle(c, sn);
+        Some(Projection {
+            s,
+            point,
+            distance: (x - point).norm(),
+            at_window_edge: false,
+            locator: Locator::Angle {
+                s: self.wrap(s),
+                cos: c,
+                sin: sn,
+            },
+        })
+    }
 }

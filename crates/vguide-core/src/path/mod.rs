@@ -104,7 +104,8 @@ pub trait Curve {
     /// The nearest point to `x` in the tracking window around `s`: exactly
     /// `nearest_in_range(x, lo, hi)` with `(lo, hi) = tracking_window(s, half_width_m)`.
     /// `near` is the [`Locator`] of the last projection near `s`; a polyline starts its
-    /// lookups there (the answer is the same for any `near`).
+    /// lookups there (the answer is the same for any `near`). A circle turns from the angle
+    /// `near` holds at `s`: the same point and distance, and `s` to rounding.
     fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
         let _ = near;
         let (lo, hi) = self.tracking_window(s, half_width_m);
