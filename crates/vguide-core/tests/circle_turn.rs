@@ -79,6 +79,29 @@ fn turns_past_the_series_are_the_range_search() {
     }
 }
 
+/// A turn of nearly half a circle has as small a sine as a small turn, but its cosine is
+/// negative: the series must not take it, and the range search answers, bit for bit.
+/// From starting angles all round, and from those near the axes where a wrong cosine
+/// (its product or sum changed) would still come out positive.
+#[test]
+fn a_turn_of_nearly_half_a_circle_is_the_range_search() {
+    let path = circle();
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let spread = [0.3, 1.0, 1.7, 2.5, 3.3, 4.1, 5.0, 5.9];
+    let near_axes = [-0.001, 0.0027, quarter - 0.001, quarter + 0.0027];
+    for a in spread.into_iter().chain(near_axes) {
+        let start = path.nearest(&at_angle(a, RADIUS, 0.0));
+        for eps in [0.003, -0.003] {
+            let x = at_angle(a + std::f64::consts::PI - eps, 0.055, 0.002);
+            let (lo, hi) = path.tracking_window(start.s, 0.02);
+            let range = path.nearest_in_range(&x, lo, hi);
+            let turned = path.nearest_in_window(&x, start.s, 0.02, start.locator);
+            assert_eq!(turned, range, "from {a}, a turn of pi - {eps}");
+            assert!(turned.at_window_edge, "from {a}, a turn of pi - {eps}");
+        }
+    }
+}
+
 /// A tracker following a tool round the circle for 30 laps at 0.1 m/s and 1 kHz, wobbling
 /// off it radially and along the normal, keeps `s` within 1e-13 m of `r·atan2` of the
 /// tool's direction at every tick: the turns' rounding does not build up.
