@@ -120,11 +120,10 @@ impl Curve for Circle {
         )
     }
     fn nearest(&self, x: &Point) -> Projection {
-        let r = x - self.center;
-        let (u, v) = (r.dot(&self.e1), r.dot(&self.e2));
+        let (u, v) = self.in_plane(x);
         let rho_squared = u * u + v * v;
         // At the axis every point is equally near; angle 0 is as good as any.
-        let (th, cos, sin) = if rho_squared < 1e-30 {
+        let (th, cos, sin) = if rho_squared < AXIS_RHO_SQUARED {
             (0.0, 1.0, 0.0)
         } else {
             // `atan2` lies in [−π, π], where this is exactly `rem_euclid(TAU)` without
@@ -134,15 +133,7 @@ impl Curve for Circle {
             let rho = rho_squared.sqrt();
             (if th < 0.0 { th + TAU } else { th }, u / rho, v / rho)
         };
-        let s = self.wrap(th * self.radius);
-        let point = self.point_at_angle(cos, sin);
-        Projection {
-            s,
-            point,
-            distance: (x - point).norm(),
-            at_window_edge: false,
-            locator: Locator::Angle { s, cos, sin },
-        }
+        self.projection_at_angle(x, self.wrap(th * self.radius), cos, sin)
     }
     fn nearest_in_range(&self, x: &Point, s_lo: f64, s_hi: f64) -> Projection {
         window_from_global(self, x, s_lo, s_hi)
@@ -163,8 +154,10 @@ impl Curve for Circle {
     }
 }
 
-/// The largest turn, as its sine, that [`asin_of_small`] takes: its series then
-/// leaves under 1e-18 of the turn.
+/// Below this squared distance from the axis a point has no direction from the centre.
+const AXIS_RHO_SQUARED: f64 = 1e-30;
+
+/// The largest turn, as its sine, that [`asin_of_small`] takes.
 const MAX_SERIES_TURN: f64 = 1.0 / 128.0;
 
 /// `asin(t)` for `|t| <= MAX_SERIES_TURN` by its series to `t⁷`; the first term left out,
@@ -189,12 +182,11 @@ impl Circle {
         (cos, sin): (f64, f64),
         half_width_m: f64,
     ) -> Option<Projection> {
-        let r = x - self.center;
-        let (u, v) = (r.dot(&self.e1), r.dot(&self.e2));
+        let (u, v) = self.in_plane(x);
         let rho_squared = u * u + v * v;
         // On the axis (or for a non-finite point, where the comparison fails) there is
         // no direction to turn to.
-        let off_axis = rho_squared >= 1e-30;
+        let off_axis = rho_squared >= AXIS_RHO_SQUARED;
         if !off_axis {
             return None;
         }
@@ -209,18 +201,29 @@ impl Circle {
         if step.abs() > half_width_m {
             return None;
         }
-        let s = s + step;
-        let point = self.point_at_angle(c, sn);
-        Some(Projection {
+        Some(self.projection_at_angle(x, s + step, c, sn))
+    }
+
+    /// `x`'s coordinates from the centre in the circle's plane, along `e1` and `e2`.
+    fn in_plane(&self, x: &Point) -> (f64, f64) {
+        let r = x - self.center;
+        (r.dot(&self.e1), r.dot(&self.e2))
+    }
+
+    /// The projection of `x` onto the point at `(cos, sin)`, at arclength `s` (unwrapped
+    /// or not; its locator holds `s` wrapped).
+    fn projection_at_angle(&self, x: &Point, s: f64, cos: f64, sin: f64) -> Projection {
+        let point = self.point_at_angle(cos, sin);
+        Projection {
             s,
             point,
             distance: (x - point).norm(),
             at_window_edge: false,
             locator: Locator::Angle {
                 s: self.wrap(s),
-                cos: c,
-                sin: sn,
+                cos,
+                sin,
             },
-        })
+        }
     }
 }
