@@ -229,6 +229,44 @@ proptest! {
         prop_assert_eq!(h, expected);
     }
 
+    /// `Polyline::segment_at` is the segment whose half-open arclength interval holds `s`
+    /// wrapped (closed) or clamped (open) into the path's range, the first holding all
+    /// below it and the last all past it, whatever earlier queries left in its hint:
+    /// checked against a table summed here from the vertices.
+    #[test]
+    fn polyline_segment_at_holds_the_wrapped_or_clamped_arclength(
+        steps in prop::collection::vec(1e-4f64..0.01, 3..60),
+        closed in any::<bool>(),
+        queries in prop::collection::vec(-1.5f64..2.5, 1..40),
+    ) {
+        let vertices: Vec<Point> = steps
+            .iter()
+            .scan(0.0, |t, d| {
+                *t += d;
+                Some(Point::new(0.03 * t.cos(), 0.03 * t.sin(), 0.1 * *t))
+            })
+            .collect();
+        let poly = Polyline::new(vertices.clone(), closed).unwrap();
+        let n = vertices.len();
+        let segments = if closed { n } else { n - 1 };
+        let mut c = vec![0.0];
+        for i in 0..segments {
+            c.push(c[i] + (vertices[(i + 1) % n] - vertices[i]).norm());
+        }
+        let l = c[segments];
+        for q in queries {
+            let s = q * l;
+            let inside = if closed {
+                let w = s.rem_euclid(l);
+                if w >= l { 0.0 } else { w }
+            } else {
+                s.clamp(0.0, l)
+            };
+            let expected = c.partition_point(|&ci| ci <= inside).saturating_sub(1).min(segments - 1);
+            prop_assert_eq!(poly.segment_at(s), expected, "s = {}", s);
+        }
+    }
+
     #[test]
     fn window_covering_the_whole_path_agrees_with_global(
         which in 0usize..5,

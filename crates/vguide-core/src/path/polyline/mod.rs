@@ -269,7 +269,10 @@ impl Polyline {
     /// [`Polyline::segment_at`] searched from segment `guess` (any value gives the same
     /// answer; a good one, a few steps). Leaves the shared hint alone.
     fn segment_near(&self, s: f64, guess: usize) -> usize {
-        let s = self.wrap(s);
+        // A closed polyline's `s` wraps into `[0, L)`. An open one's is not clamped: the
+        // first segment holds all below it and the last all past it, so clamping changes
+        // no answer (a NaN stays NaN either way).
+        let s = if self.closed { self.wrap(s) } else { s };
         let c = self.cumulative_s.as_slice();
         let last = c.len() - 2;
         let guess = guess.min(last);
@@ -400,12 +403,12 @@ impl Curve for Polyline {
             return self.nearest_in_window(x, s, half_width_m, near);
         }
         let guess = self.segment_guess(near);
-        let (lo, hi, k) = self.window_bounds(s, half_width_m, guess);
+        let bounds = self.window_bounds(s, half_width_m, guess);
         // The last window's ends, a segment or two from this one's, unless the memo is
         // another polyline's.
         let guesses = memo
             .window_of(self)
-            .unwrap_or_else(|| self.window_guesses(k, (lo, hi)));
-        self.nearest_by_slopes_remembering(x, (lo, hi), guesses, memo)
+            .unwrap_or_else(|| self.window_guesses(&bounds));
+        self.nearest_by_slopes_remembering(x, (bounds.lo, bounds.hi), guesses, memo)
     }
 }

@@ -26,18 +26,13 @@ impl Polyline {
         half_width_m: f64,
         guess: usize,
     ) -> (f64, f64, (usize, usize)) {
-        let (lo, hi, k) = self.window_bounds(s, half_width_m, guess);
-        (lo, hi, self.window_guesses(k, (lo, hi)))
+        let bounds = self.window_bounds(s, half_width_m, guess);
+        (bounds.lo, bounds.hi, self.window_guesses(&bounds))
     }
 
     /// [`Curve::tracking_window`], with `s`'s segment searched from `guess`; also returns
-    /// that segment, unwrapped.
-    pub(super) fn window_bounds(
-        &self,
-        s: f64,
-        half_width_m: f64,
-        guess: usize,
-    ) -> (f64, f64, isize) {
+    /// that segment, unwrapped, and which ends the segment bound set.
+    pub(super) fn window_bounds(&self, s: f64, half_width_m: f64, guess: usize) -> WindowBounds {
         let m = self.segment_count() as isize;
         let lap = if self.closed {
             (s / self.length()).floor()
@@ -46,19 +41,45 @@ impl Polyline {
         };
         let k = self.segment_near(s - lap * self.length(), guess) as isize + lap as isize * m;
         let w = MAX_WINDOW_SEGMENTS as isize;
-        let lo = (s - half_width_m).max(self.vertex_s(k - w));
-        let hi = (s + half_width_m).min(self.vertex_s(k + w + 1));
-        (lo, hi, k)
+        let (lo_free, first_vertex) = (s - half_width_m, self.vertex_s(k - w));
+        let (hi_free, last_vertex) = (s + half_width_m, self.vertex_s(k + w + 1));
+        WindowBounds {
+            lo: lo_free.max(first_vertex),
+            hi: hi_free.min(last_vertex),
+            k,
+            lo_at_vertex: lo_free <= first_vertex,
+            hi_at_vertex: hi_free >= last_vertex,
+        }
     }
 
-    /// Guesses for the segments at the ends of the window `[lo, hi]` around the unwrapped
-    /// segment `k`.
-    pub(super) fn window_guesses(&self, k: isize, (lo, hi): (f64, f64)) -> (usize, usize) {
+    /// Guesses for the segments at the ends of the window `bounds`: where the segment
+    /// bound set an end, its segment exactly (as [`Polyline::segment_guess_between`]
+    /// finds it, without looking up either vertex again).
+    pub(super) fn window_guesses(&self, bounds: &WindowBounds) -> (usize, usize) {
         let w = MAX_WINDOW_SEGMENTS as isize;
-        (
-            self.segment_guess_between(k - w, k, lo),
-            self.segment_guess_between(k, k + w + 1, hi),
-        )
+        let k = bounds.k;
+        let lo_guess = if bounds.lo_at_vertex {
+            self.segment_index(k - w)
+        } else {
+            self.segment_guess_between(k - w, k, bounds.lo)
+        };
+        let hi_guess = if bounds.hi_at_vertex {
+            self.segment_index(k + w + 1)
+        } else {
+            self.segment_guess_between(k, k + w + 1, bounds.hi)
+        };
+        (lo_guess, hi_guess)
+    }
+
+    /// The segment of the unwrapped index `k`: wrapped round a closed polyline, clamped
+    /// into an open one's.
+    fn segment_index(&self, k: isize) -> usize {
+        let m = self.segment_count() as isize;
+        if self.closed {
+            wrap_index(k, m).1
+        } else {
+            k.clamp(0, m - 1) as usize
+        }
     }
 
     /// A guess for the segment holding `s` between the unwrapped vertices `a <= b`:
@@ -80,11 +101,7 @@ impl Polyline {
             let fraction = ((s - base) / (top - base)).clamp(0.0, 1.0);
             a + (fraction * (b - a) as f64) as isize
         };
-        if self.closed {
-            wrap_index(index, m).1
-        } else {
-            index.clamp(0, m - 1) as usize
-        }
+        self.segment_index(index)
     }
 
     /// [`Curve::nearest_in_range`] with the segments at the range's start and end searched
@@ -101,6 +118,17 @@ impl Polyline {
             WindowSearch::Scan => self.nearest_by_scan_near(x, range, lo_guess),
         }
     }
+}
+
+/// A tracking window `[lo, hi]` around the unwrapped segment `k` holding its centre, and
+/// whether each end is the vertex [`MAX_WINDOW_SEGMENTS`] segments from `k`'s (the
+/// segment bound set it) rather than the half width from the centre.
+pub(super) struct WindowBounds {
+    pub(super) lo: f64,
+    pub(super) hi: f64,
+    pub(super) k: isize,
+    lo_at_vertex: bool,
+    hi_at_vertex: bool,
 }
 
 /// `(k.div_euclid(m), k.rem_euclid(m))` for a segment index `k` unwrapped around a closed
@@ -122,7 +150,44 @@ fn wrap_index(k: isize, m: isize) -> (isize, usize) {
 mod tests {
     use proptest::prelude::*;
 
+    use super::super::{Curve, MAX_WINDOW_SEGMENTS, Point, Polyline};
+
+    /// A wavy loop (or open stretch) of `n` vertices, unevenly spaced.
+    fn wavy(n: usize, closed: bool) -> Polyline {
+        let vertices = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                let th =
+                    std::f64::consts::TAU * (t + 0.03 * (5.0 * std::f64::consts::TAU * t).sin());
+                Point::new(0.05 * th.cos(), 0.05 * th.sin(), 0.01 * (3.0 * th).cos())
+            })
+            .collect();
+        Polyline::new(vertices, closed).unwrap()
+    }
+
     proptest! {
+        /// Where the segment bound sets a window's end, its guess is the segment the
+        /// interpolating guess finds; elsewhere it is that guess.
+        #[test]
+        fn window_guesses_are_the_interpolated_guesses(
+            closed in any::<bool>(),
+            n in 5usize..400,
+            at in 0.0f64..1.0,
+            half_width in 1e-5f64..0.05,
+            guess in 0usize..400,
+        ) {
+            let poly = wavy(n, closed);
+            let s = at * poly.length();
+            let bounds = poly.window_bounds(s, half_width, guess);
+            let (k, w) = (bounds.k, MAX_WINDOW_SEGMENTS as isize);
+            let interpolated = (
+                poly.segment_guess_between(k - w, k, bounds.lo),
+                poly.segment_guess_between(k, k + w + 1, bounds.hi),
+            );
+            prop_assert_eq!(poly.window_guesses(&bounds), interpolated);
+        }
+
+
         #[test]
         fn wrap_index_is_div_and_rem_euclid(k in -10_000isize..10_000, m in 1isize..3000) {
             let (laps, index) = super::wrap_index(k, m);
