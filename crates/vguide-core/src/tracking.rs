@@ -2,7 +2,7 @@
 //! answer, so that a self-crossing path is followed branch by branch.
 
 use crate::error::{CoreResult, positive};
-use crate::path::{Curve, Locator, Path, Point, Projection, WindowMemo};
+use crate::path::{Curve, GlobalMemo, Locator, Path, Point, Projection, WindowMemo};
 
 /// How the tracked nearest point searches, when it holds still, and when it gives up on
 /// the window.
@@ -81,6 +81,10 @@ pub struct Tracker {
     /// What the last windowed search proved, which lets the next pass over most of the
     /// window. Like `near`, it changes no answer.
     memo: WindowMemo,
+    /// What the last global search while far from the path found, which lets the next
+    /// ticks skip it while it surely finds nothing nearer. Like `near`, it changes no
+    /// answer.
+    global: GlobalMemo,
     reacquisitions: u64,
     lost_ticks: u32,
 }
@@ -94,6 +98,7 @@ impl Tracker {
             s: None,
             near: Locator::None,
             memo: WindowMemo::default(),
+            global: GlobalMemo::default(),
             reacquisitions: 0,
             lost_ticks: 0,
         })
@@ -149,6 +154,7 @@ impl Tracker {
         self.s = None;
         self.near = Locator::None;
         self.memo.forget();
+        self.global.forget();
         self.lost_ticks = 0;
     }
 
@@ -196,8 +202,7 @@ impl Tracker {
             return path.nearest(x);
         }
         if p.distance > self.config.reacquire_distance_m {
-            let global = path.nearest(x);
-            if global.distance < 0.5 * p.distance {
+            if let Some(global) = path.nearest_if_nearer(x, 0.5 * p.distance, &mut self.global) {
                 self.lost_ticks += 1;
                 if self.lost_ticks >= self.config.reacquire_ticks {
                     self.reacquisitions += 1;

@@ -14,7 +14,9 @@ mod slopes;
 pub use circle::Circle;
 pub use helix::Helix;
 pub use line::LineSegment;
-pub use polyline::{MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline, WindowMemo, WindowSearch};
+pub use polyline::{
+    GlobalMemo, MAX_WINDOW_SEGMENTS, MIN_SEGMENT_LENGTH_M, Polyline, WindowMemo, WindowSearch,
+};
 
 use nalgebra::{Point3, Unit, Vector3};
 
@@ -127,6 +129,21 @@ pub trait Curve {
         self.nearest_in_window(x, s, half_width_m, near)
     }
 
+    /// [`Curve::nearest`] when it is nearer than `than_m`, else `None`. `memo` carries
+    /// what the last such search found: a polyline answers `None` from it, without
+    /// searching, while `x` stays close enough to where it searched for the distance to be
+    /// surely no less. The answer is the same for any `memo`.
+    fn nearest_if_nearer(
+        &self,
+        x: &Point,
+        than_m: f64,
+        memo: &mut GlobalMemo,
+    ) -> Option<Projection> {
+        let _ = memo;
+        let p = self.nearest(x);
+        (p.distance < than_m).then_some(p)
+    }
+
     /// Wraps (closed) or clamps (open) an arclength into the curve's range.
     fn wrap(&self, s: f64) -> f64 {
         let l = self.length();
@@ -205,6 +222,14 @@ impl Curve for Path {
         memo: &mut WindowMemo,
     ) -> Projection {
         dispatch!(self, p => p.nearest_in_window_remembering(x, s, half_width_m, near, memo))
+    }
+    fn nearest_if_nearer(
+        &self,
+        x: &Point,
+        than_m: f64,
+        memo: &mut GlobalMemo,
+    ) -> Option<Projection> {
+        dispatch!(self, p => p.nearest_if_nearer(x, than_m, memo))
     }
 }
 

@@ -9,11 +9,13 @@ use super::blocks::Blocks;
 use super::slopes::SlopeBlocks;
 use super::{Curve, Locator, Point, Projection, Vector};
 
+mod global_memo;
 mod memo;
 mod slopes;
 mod tracking_window;
 mod window;
 use crate::error::{CoreError, CoreResult};
+pub use global_memo::GlobalMemo;
 pub use memo::WindowMemo;
 
 /// Most segments a tracking window spans on either side of the current one. A window of
@@ -410,5 +412,13 @@ impl Curve for Polyline {
             .window_of(self)
             .unwrap_or_else(|| self.window_guesses(&bounds));
         self.nearest_by_slopes_remembering(x, (bounds.lo, bounds.hi), guesses, memo)
+    }
+    fn nearest_if_nearer(
+        &self,
+        x: &Point,
+        than_m: f64,
+        memo: &mut GlobalMemo,
+    ) -> Option<Projection> {
+        self.nearest_if_nearer_remembering(x, than_m, memo)
     }
 }
