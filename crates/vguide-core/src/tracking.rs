@@ -154,7 +154,8 @@ impl Tracker {
         self.s = None;
         self.near = Locator::None;
         self.memo.forget();
-        self.global.forget();
+        // `global` stays: what it proved is about its polyline's distance from a point,
+        // true whatever the tracker does.
         self.lost_ticks = 0;
     }
 

@@ -3,7 +3,7 @@
 
 use nalgebra::Unit;
 use proptest::prelude::*;
-use vguide_core::path::Locator;
+use vguide_core::path::{Locator, MAX_WINDOW_SEGMENTS};
 use vguide_core::prelude::*;
 
 /// Nearest point by dense sampling: an independent, slow reference.
@@ -227,6 +227,39 @@ proptest! {
         prop_assert_eq!(table.at_hinted(s, &mut h).to_bits(), table.at(s).to_bits());
         let expected = ss.partition_point(|&c| c <= s).saturating_sub(1);
         prop_assert_eq!(h, expected);
+    }
+
+    /// On a closed path a tracking window around `s` plus whole laps is the window around
+    /// `s`, moved by those laps (to rounding): on a polyline, where the segment bound
+    /// [`MAX_WINDOW_SEGMENTS`] sets an end, the lap `s` lies in must be found first.
+    #[test]
+    fn a_closed_paths_tracking_window_moves_with_whole_laps(
+        which in 0usize..3,
+        at in 0.0f64..1.0,
+        laps in -2i32..4,
+        half_width in 1e-4f64..0.05,
+    ) {
+        // A circle, the small closed polygon, and a loop of 2000 vertices whose ±32
+        // segments (5 mm) are narrower than most half widths.
+        let dense: Path = Polyline::new(
+            (0..2000)
+                .map(|i| {
+                    let th = std::f64::consts::TAU * i as f64 / 2000.0;
+                    Point::new(0.05 * th.cos(), 0.05 * th.sin(), 0.005 * (3.0 * th).sin())
+                })
+                .collect(),
+            true,
+        )
+        .unwrap()
+        .into();
+        let path = &[shapes()[1].clone(), shapes()[4].clone(), dense][which];
+        let l = path.length();
+        let s = at * l;
+        let (lo, hi) = path.tracking_window(s, half_width);
+        let shift = f64::from(laps) * l;
+        let (lo_lapped, hi_lapped) = path.tracking_window(s + shift, half_width);
+        prop_assert!((lo_lapped - shift - lo).abs() <= 1e-12, "{} against {}", lo_lapped - shift, lo);
+        prop_assert!((hi_lapped - shift - hi).abs() <= 1e-12, "{} against {}", hi_lapped - shift, hi);
     }
 
     /// `Polyline::segment_at` is the segment whose half-open arclength interval holds `s`

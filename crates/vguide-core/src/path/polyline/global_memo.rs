@@ -27,11 +27,6 @@ pub struct GlobalMemo {
 }
 
 impl GlobalMemo {
-    /// Forgets what was found; the next question searches.
-    pub fn forget(&mut self) {
-        self.polyline = 0;
-    }
-
     /// Where the search it holds ran, if it holds one: unchanged by a call that answered
     /// from the memo. For tests.
     #[doc(hidden)]

@@ -166,10 +166,11 @@ mod tests {
     }
 
     proptest! {
-        /// Where the segment bound sets a window's end, its guess is the segment the
-        /// interpolating guess finds; elsewhere it is that guess.
+        /// Where the segment bound sets a window's end, its guess is that vertex's segment
+        /// (wrapped round a closed polyline, clamped into an open one, as worked here);
+        /// elsewhere it is the guess interpolated by arclength.
         #[test]
-        fn window_guesses_are_the_interpolated_guesses(
+        fn window_guesses_are_the_bounding_vertices_or_interpolated(
             closed in any::<bool>(),
             n in 5usize..400,
             at in 0.0f64..1.0,
@@ -180,11 +181,21 @@ mod tests {
             let s = at * poly.length();
             let bounds = poly.window_bounds(s, half_width, guess);
             let (k, w) = (bounds.k, MAX_WINDOW_SEGMENTS as isize);
-            let interpolated = (
-                poly.segment_guess_between(k - w, k, bounds.lo),
-                poly.segment_guess_between(k, k + w + 1, bounds.hi),
-            );
-            prop_assert_eq!(poly.window_guesses(&bounds), interpolated);
+            let m = poly.segment_count() as isize;
+            let segment = |v: isize| {
+                if closed { v.rem_euclid(m) as usize } else { v.clamp(0, m - 1) as usize }
+            };
+            let lo_expected = if s - half_width <= poly.vertex_s(k - w) {
+                segment(k - w)
+            } else {
+                poly.segment_guess_between(k - w, k, bounds.lo)
+            };
+            let hi_expected = if s + half_width >= poly.vertex_s(k + w + 1) {
+                segment(k + w + 1)
+            } else {
+                poly.segment_guess_between(k, k + w + 1, bounds.hi)
+            };
+            prop_assert_eq!(poly.window_guesses(&bounds), (lo_expected, hi_expected));
         }
 
 
