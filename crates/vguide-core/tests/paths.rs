@@ -3,7 +3,7 @@
 
 use nalgebra::Unit;
 use proptest::prelude::*;
-use vguide_core::path::{Locator, MAX_WINDOW_SEGMENTS};
+use vguide_core::path::Locator;
 use vguide_core::prelude::*;
 
 /// Nearest point by dense sampling: an independent, slow reference.
@@ -231,7 +231,7 @@ proptest! {
 
     /// On a closed path a tracking window around `s` plus whole laps is the window around
     /// `s`, moved by those laps (to rounding): on a polyline, where the segment bound
-    /// [`MAX_WINDOW_SEGMENTS`] sets an end, the lap `s` lies in must be found first.
+    /// `MAX_WINDOW_SEGMENTS` sets an end, the lap `s` lies in must be found first.
     #[test]
     fn a_closed_paths_tracking_window_moves_with_whole_laps(
         which in 0usize..3,
