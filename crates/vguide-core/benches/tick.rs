@@ -8,17 +8,6 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use vguide_core::path::WindowSearch;
 use vguide_core::prelude::*;
 
-fn wavy_loop(n: usize) -> Polyline {
-    let vertices = (0..n)
-        .map(|i| {
-            let th = std::f64::consts::TAU * i as f64 / n as f64;
-            let r = 0.05 + 0.005 * (7.0 * th).sin();
-            Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
-        })
-        .collect();
-    Polyline::new(vertices, true).unwrap()
-}
-
 fn controller(path: Path) -> Controller {
     vguide_testkit::ControllerBuilder::on(path)
         .speed(0.1)
@@ -34,11 +23,14 @@ fn bench_tick(c: &mut Criterion) {
                 .unwrap()
                 .into(),
         ),
-        ("polyline_1e5", wavy_loop(100_000).into()),
+        (
+            "polyline_1e5",
+            vguide_testkit::guides::wavy_loop(100_000).into(),
+        ),
         // The previous search, by blocks bounded by capsules, for comparison.
         (
             "polyline_1e5_blocks",
-            wavy_loop(100_000)
+            vguide_testkit::guides::wavy_loop(100_000)
                 .with_window_search(WindowSearch::Blocks)
                 .into(),
         ),
@@ -46,7 +38,7 @@ fn bench_tick(c: &mut Criterion) {
         // every segment of the ±32-segment window.
         (
             "polyline_1e5_scan_baseline",
-            wavy_loop(100_000)
+            vguide_testkit::guides::wavy_loop(100_000)
                 .with_window_search(WindowSearch::Scan)
                 .into(),
         ),

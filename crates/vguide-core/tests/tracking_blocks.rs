@@ -10,18 +10,9 @@ use std::sync::LazyLock;
 use proptest::prelude::*;
 use vguide_core::prelude::*;
 
-/// The bench's guide: a wavy closed loop of 1e5 vertices (3.3 µm segments).
-static WAVY: LazyLock<Polyline> = LazyLock::new(|| {
-    let n = 100_000;
-    let vertices = (0..n)
-        .map(|i| {
-            let th = std::f64::consts::TAU * i as f64 / n as f64;
-            let r = 0.05 + 0.005 * (7.0 * th).sin();
-            Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
-        })
-        .collect();
-    Polyline::new(vertices, true).unwrap()
-});
+/// The bench's guide: a wavy closed loop of 1e5 vertices (3.3 µm segments,
+/// [`vguide_testkit::guides::wavy_loop`]).
+static WAVY: LazyLock<Polyline> = LazyLock::new(|| vguide_testkit::guides::wavy_loop(100_000));
 
 /// An open zigzag of 2e4 vertices ([`vguide_testkit::guides::zigzag`]).
 static ZIGZAG: LazyLock<Polyline> = LazyLock::new(vguide_testkit::guides::zigzag);

@@ -28,17 +28,9 @@ fn hairpin_u() -> Polyline {
     Polyline::new(vertices, false).unwrap()
 }
 
-/// A closed wavy loop of 2000 vertices, 5 cm across.
+/// A closed wavy loop of 2000 vertices, 10 cm across ([`vguide_testkit::guides::wavy_loop`]).
 fn wavy_loop() -> Polyline {
-    let n = 2000;
-    let vertices = (0..n)
-        .map(|i| {
-            let th = std::f64::consts::TAU * i as f64 / n as f64;
-            let r = 0.05 + 0.005 * (7.0 * th).sin();
-            Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
-        })
-        .collect();
-    Polyline::new(vertices, true).unwrap()
+    vguide_testkit::guides::wavy_loop(2000)
 }
 
 /// The answer without any memo.

@@ -1,5 +1,5 @@
-//! Open guides that make a windowed nearest-point search work hard, shared by the
-//! tracking tests.
+//! Guides that make a nearest-point search work hard, shared by the tracking tests and
+//! the tick bench.
 
 use vguide_core::prelude::*;
 
@@ -32,4 +32,17 @@ pub fn hairpin() -> Polyline {
         (0..=(leg / h) as usize).map(|k| Point::new(leg - k as f64 * h, 2.0 * radius, 0.0)),
     );
     Polyline::new(vertices, false).expect("the hairpin's segments are about 5 µm long")
+}
+
+/// A wavy closed loop of `n` vertices: radius 50 mm ± 5 mm over 7 lobes, ±10 mm in z
+/// over 3 (the tick bench's guide at `n = 1e5`, in 3.3 µm segments).
+pub fn wavy_loop(n: usize) -> Polyline {
+    let vertices = (0..n)
+        .map(|i| {
+            let th = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 0.05 + 0.005 * (7.0 * th).sin();
+            Point::new(r * th.cos(), r * th.sin(), 0.01 * (3.0 * th).cos())
+        })
+        .collect();
+    Polyline::new(vertices, true).expect("the loop's segments are at least 0.3 mm / n long")
 }
