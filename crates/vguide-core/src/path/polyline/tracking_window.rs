@@ -198,7 +198,6 @@ mod tests {
             prop_assert_eq!(poly.window_guesses(&bounds), (lo_expected, hi_expected));
         }
 
-
         #[test]
         fn wrap_index_is_div_and_rem_euclid(k in -10_000isize..10_000, m in 1isize..3000) {
             let (laps, index) = super::wrap_index(k, m);
