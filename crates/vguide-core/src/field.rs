@@ -146,7 +146,8 @@ impl GuidanceField {
         } else if norm < MIN_DIRECTION_NORM {
             tangent
         } else {
-            Unit::new_unchecked(raw / norm)
+            // One division, not one per coordinate.
+            Unit::new_unchecked(raw * (1.0 / norm))
         };
         let push_factor = self.end_factor(s);
         // A guide recorded as one table of samples has a speed entry per vertex: the

@@ -267,3 +267,35 @@ fn population_draws_stay_in_range_and_bad_ranges_name_the_key() {
         "{e}"
     );
 }
+
+/// The hand's progress on a closed path is unwrapped across the seam: a hand carried round
+/// a circle at a steady angular speed has progressed by the arc it swept (radius times
+/// angle), laps included, not by that less whole laps. Backwards, the tracked point lags
+/// by at most the tracker's hysteresis (it moves back only once the path is that much
+/// nearer behind).
+#[test]
+fn progress_on_a_circle_is_the_arc_swept_across_the_seam_both_ways() {
+    let radius = 0.05;
+    let circle: Path = Circle::new(Point::origin(), radius, Vector::z())
+        .unwrap()
+        .into();
+    let on_circle = |angle: f64| Point::new(radius * angle.cos(), radius * angle.sin(), 0.0);
+    let tracking = TrackingConfig::default();
+    for (turn_per_tick, laps, lag) in [(2e-3f64, 2.5, 0.0), (-3e-3, 1.5, tracking.hysteresis_m)] {
+        let mut op = Operator::new(quiet(0.05), &circle, DT, 0.005, tracking, 3).unwrap();
+        op.start_pass(&circle, &on_circle(0.0));
+        let ticks = (std::f64::consts::TAU * laps / turn_per_tick.abs()) as usize;
+        for k in 1..=ticks {
+            let angle = turn_per_tick * k as f64;
+            let still = Vector::zeros();
+            op.force(&circle, &on_circle(angle), &still, &still);
+            let swept = radius * angle;
+            assert!(
+                (op.progress() - swept).abs() <= lag + 1e-9,
+                "tick {k} at {turn_per_tick} rad a tick: progress {} m, swept {swept} m",
+                op.progress()
+            );
+        }
+        assert!(op.progress().abs() > (laps - 0.1) * std::f64::consts::TAU * radius);
+    }
+}

@@ -20,6 +20,8 @@ use crate::error::{CoreError, CoreResult};
 pub struct Circle {
     center: Point,
     radius: f64,
+    /// `1 / radius`: arclength to angle by a product, not a division, 1/m.
+    per_radius: f64,
     normal: Unit<Vector>,
     e1: Vector,
     e2: Vector,
@@ -57,6 +59,7 @@ impl Circle {
         Ok(Self {
             center,
             radius,
+            per_radius: 1.0 / radius,
             normal,
             e1,
             e2,
@@ -80,7 +83,7 @@ impl Circle {
 impl Circle {
     /// `(cos, sin)` of the angle `s / r`.
     fn angle(&self, s: f64) -> (f64, f64) {
-        let th = s / self.radius;
+        let th = s * self.per_radius;
         (th.cos(), th.sin())
     }
     fn point_at_angle(&self, cos: f64, sin: f64) -> Point {
@@ -130,8 +133,9 @@ impl Curve for Circle {
             // its `fmod`. The nearest point's direction is `(u, v)` itself: its cosine
             // and sine are read off it (to an ulp or two), not taken of the angle again.
             let th = v.atan2(u);
-            let rho = rho_squared.sqrt();
-            (if th < 0.0 { th + TAU } else { th }, u / rho, v / rho)
+            let th = if th < 0.0 { th + TAU } else { th };
+            let per_rho = 1.0 / rho_squared.sqrt();
+            (th, u * per_rho, v * per_rho)
         };
         self.projection_at_angle(x, self.wrap(th * self.radius), cos, sin)
     }
@@ -190,8 +194,8 @@ impl Circle {
         if !off_axis {
             return None;
         }
-        let rho = rho_squared.sqrt();
-        let (c, sn) = (u / rho, v / rho);
+        let per_rho = 1.0 / rho_squared.sqrt();
+        let (c, sn) = (u * per_rho, v * per_rho);
         let (turn_sin, turn_cos) = (cos * sn - sin * c, cos * c + sin * sn);
         let small_forward_turn = turn_cos > 0.0 && turn_sin.abs() <= MAX_SERIES_TURN;
         if !small_forward_turn {

@@ -59,6 +59,8 @@ pub struct Operator {
     path_length: f64,
     closed: bool,
     bin_length: f64,
+    /// `1 / bin_length`, so that a tick's two bin lookups multiply instead of dividing.
+    bins_per_m: f64,
     believed: Vec<f64>,
     bin_time: Vec<f64>,
     bin_distance: Vec<f64>,
@@ -128,6 +130,7 @@ impl Operator {
             path_length: length,
             closed: path.is_closed(),
             bin_length: length / bins as f64,
+            bins_per_m: 1.0 / (length / bins as f64),
             believed: vec![params.initial_speed; bins],
             bin_time: vec![0.0; bins],
             bin_distance: vec![0.0; bins],
@@ -198,7 +201,7 @@ impl Operator {
         } else {
             s.clamp(0.0, self.path_length)
         };
-        ((s / self.bin_length) as usize).min(self.believed.len() - 1)
+        ((s * self.bins_per_m) as usize).min(self.believed.len() - 1)
     }
 
     /// The operator's own tracker of the hand on the path.
@@ -274,7 +277,9 @@ impl Operator {
 
         // Where the hand is on the path, unwrapped across a closed path's seam.
         let mut ds = s - self.last_s;
-        if self.closed {
+        // Less than a quarter lap has no whole lap to take off (`ds / l` rounds to zero):
+        // no division then, on the ticks of a hand that does not cross the seam.
+        if self.closed && ds.abs() >= 0.25 * l {
             ds -= l * vguide_core::lap::round(ds / l);
         }
         self.last_s = s;

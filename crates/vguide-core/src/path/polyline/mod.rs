@@ -318,7 +318,8 @@ impl Polyline {
         if n < 1e-9 {
             Unit::new_unchecked(self.segment_direction[i])
         } else {
-            Unit::new_unchecked(t / n)
+            // One division, not one per coordinate.
+            Unit::new_unchecked(t * (1.0 / n))
         }
     }
 }
