@@ -299,3 +299,44 @@ fn progress_on_a_circle_is_the_arc_swept_across_the_seam_both_ways() {
         assert!(op.progress().abs() > (laps - 0.1) * std::f64::consts::TAU * radius);
     }
 }
+
+/// A step the tracker takes in one tick counts as it is, up to half a lap: a jump of 0.3 of
+/// a circle either way is 0.3 of a lap of progress (no lap is taken off), one of 0.6
+/// forward is 0.4 back and one of 0.7 back across the seam 0.3 forward (the nearer way
+/// round), and on an open line a jump of 0.8 of its length
+/// is 0.8 of it (an open path has no laps). A tracking window wider than the paths lets
+/// the tracker take each jump at once.
+#[test]
+fn progress_counts_a_one_tick_jump_up_to_half_a_lap_as_it_is() {
+    let wide = TrackingConfig {
+        window_m: 1.0,
+        ..TrackingConfig::default()
+    };
+    let still = Vector::zeros();
+    let radius = 0.05;
+    let circle: Path = Circle::new(Point::origin(), radius, Vector::z())
+        .unwrap()
+        .into();
+    let lap = std::f64::consts::TAU * radius;
+    let at = |fraction: f64| {
+        let angle = std::f64::consts::TAU * fraction;
+        Point::new(radius * angle.cos(), radius * angle.sin(), 0.0)
+    };
+    let mut op = Operator::new(quiet(0.05), &circle, DT, 0.005, wide, 5).unwrap();
+    op.start_pass(&circle, &at(0.0));
+    // Fractions of a lap visited in turn, and the progress expected after each.
+    for (fraction, progress) in [(0.3, 0.3), (0.6, 0.6), (0.3, 0.3), (0.9, -0.1), (0.2, 0.2)] {
+        op.force(&circle, &at(fraction), &still, &still);
+        assert!(
+            (op.progress() - progress * lap).abs() < 1e-12,
+            "at {fraction} of the lap: progress {} m, expected {} m",
+            op.progress(),
+            progress * lap
+        );
+    }
+    let line = line();
+    let mut op = Operator::new(quiet(0.05), &line, DT, 0.005, wide, 5).unwrap();
+    op.start_pass(&line, &Point::new(0.1, 0.0, 0.0));
+    op.force(&line, &Point::new(0.9, 0.0, 0.0), &still, &still);
+    assert!((op.progress() - 0.8).abs() < 1e-12, "{}", op.progress());
+}
