@@ -61,3 +61,25 @@ pub fn round(q: f64) -> f64 {
         q.round()
     }
 }
+
+/// A step `ds` along a closed path of `length > 0`, less the whole laps nearest it (the
+/// same as `ds − length · round(ds / length)`, bit for bit): the step across the seam
+/// between two wrapped arclengths.
+///
+/// A step under a quarter lap has no lap in it (`ds / length` rounds to zero), so it is
+/// returned without the division: a servo tick's step, except at the seam.
+///
+/// ```
+/// use vguide_core::lap;
+/// assert_eq!(lap::unwrap_step(0.01, 1.0), 0.01);
+/// assert_eq!(lap::unwrap_step(-0.98, 1.0), 1.0 - 0.98);
+/// assert_eq!(lap::unwrap_step(0.4, 1.0), 0.4);
+/// ```
+#[inline]
+pub fn unwrap_step(ds: f64, length: f64) -> f64 {
+    if ds.abs() < 0.25 * length {
+        ds
+    } else {
+        ds - length * round(ds / length)
+    }
+}

@@ -124,13 +124,15 @@ impl Operator {
         let tremor_direction = Unit::try_new(direction, 1e-9).unwrap_or(Vector::x_axis());
         let tremor_phase = rng.random_range(0.0..TAU);
         let noise_alpha = 1.0 - (-TAU * params.noise_bandwidth_hz * dt).exp();
+        // Whole bins fill the path: each no longer than requested.
+        let bin_m = length / bins as f64;
         Ok(Self {
             params,
             dt,
             path_length: length,
             closed: path.is_closed(),
-            bin_length: length / bins as f64,
-            bins_per_m: 1.0 / (length / bins as f64),
+            bin_length: bin_m,
+            bins_per_m: 1.0 / bin_m,
             believed: vec![params.initial_speed; bins],
             bin_time: vec![0.0; bins],
             bin_distance: vec![0.0; bins],
@@ -277,10 +279,8 @@ impl Operator {
 
         // Where the hand is on the path, unwrapped across a closed path's seam.
         let mut ds = s - self.last_s;
-        // Less than a quarter lap has no whole lap to take off (`ds / l` rounds to zero):
-        // no division then, on the ticks of a hand that does not cross the seam.
-        if self.closed && ds.abs() >= 0.25 * l {
-            ds -= l * vguide_core::lap::round(ds / l);
+        if self.closed {
+            ds = vguide_core::lap::unwrap_step(ds, l);
         }
         self.last_s = s;
         self.progress += ds;
