@@ -64,13 +64,43 @@ pub enum Fault {
     },
 }
 
+/// True when every coordinate is finite. `c · 0` is ±0 for a finite `c` and NaN for an
+/// infinite or NaN one, and a sum with a NaN in it is NaN, so one comparison answers for all
+/// three: no branch per coordinate (checks that run several times a servo tick).
 pub(crate) fn all_finite(v: &Vector) -> bool {
-    v.iter().all(|c| c.is_finite())
+    v.x * 0.0 + v.y * 0.0 + v.z * 0.0 == 0.0
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_agrees_with_testing_each_coordinate() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5e-3,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE / 4.0, // subnormal
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        for &x in &values {
+            for &y in &values {
+                for &z in &values {
+                    let v = Vector::new(x, y, z);
+                    let each = x.is_finite() && y.is_finite() && z.is_finite();
+                    assert_eq!(all_finite(&v), each, "{v:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn saturation_keeps_the_limit_and_flags_only_what_it_clipped() {
