@@ -17,7 +17,8 @@ const FAST_LAPS_LOG2: i32 = 6;
 
 /// Exactly `s.rem_euclid(length)`, for `length > 0`.
 ///
-/// For `|s| < 64·length` it subtracts `2^j·length` for `j = 5, …, 0` wherever it fits.
+/// In `[length, 2·length)` that is `s − length`, exact (Sterbenz). For `|s| < 64·length`
+/// it subtracts `2^j·length` for `j = 5, …, 0` wherever it fits.
 /// Each subtraction is exact (Sterbenz: `2^j·L ≤ x < 2^(j+1)·L`), so the result is the
 /// exact remainder, which is what `fmod` returns. Anything else (NaN, infinities, far
 /// laps) goes to `rem_euclid` itself.
@@ -25,6 +26,11 @@ const FAST_LAPS_LOG2: i32 = 6;
 pub fn rem_euclid(s: f64, length: f64) -> f64 {
     if (0.0..length).contains(&s) {
         return s;
+    }
+    // The second lap, as a trial's progress is for a lap: `reduce`'s one subtraction that
+    // fits there (`2^0·L`), without its five comparisons first.
+    if (length..2.0 * length).contains(&s) {
+        return s - length;
     }
     let far = length * f64::from(1u32 << FAST_LAPS_LOG2);
     let magnitude = s.abs();

@@ -40,6 +40,13 @@ proptest! {
     }
 
     #[test]
+    fn rem_euclid_matches_std_in_the_second_lap(length in 1e-6f64..1e3, laps in 1.0f64..2.0) {
+        let s = laps * length;
+        prop_assert!(same_bits(lap::rem_euclid(s, length), s.rem_euclid(length)),
+            "s = {s:e}, length = {length:e}");
+    }
+
+    #[test]
     fn rem_euclid_matches_std_at_whole_laps(
         length in 1e-6f64..1e3,
         k in -70i32..70,
