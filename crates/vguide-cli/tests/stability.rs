@@ -169,15 +169,18 @@ velocity = [0.041, 0.0, 0.0]
 "#,
     )
     .unwrap();
-    // The instability grows from the sway at a rate set by the real ticks' lengths; on a
-    // loaded 2-core VM it had not yet grown enough to act in about one 2 s run in six. The
-    // subject here is what the log says once the controller acts, so a run in which it
-    // never needed to is run again (up to four runs), its forces still checked below.
+    // At 1 kHz the loop (spectral radius 1.58 by the check) grew far enough for the
+    // controller to act only when late ticks kicked it: on an idle VM with regular ticks
+    // (p99.9 1.2 ms) it never acted in 2 s or 4 s, under load (ticks up to 5 ms) it did.
+    // At 500 Hz (radius 2.24) it acts at t = 0.29 s with regular ticks too. The subject
+    // here is what the log says once the controller acts, so a run in which it never
+    // needed to is run again (up to four runs), its forces still checked below.
     let log = dir.join("s.mcap");
     let mut summary = String::new();
     for _ in 0..4 {
         let out = vguide()
             .args(["run", "--unchecked", "--realtime", "off", "--duration", "2"])
+            .args(["--rate", "500"])
             .arg("--config")
             .arg(&config)
             .arg("--log")
