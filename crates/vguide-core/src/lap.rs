@@ -27,8 +27,8 @@ pub fn rem_euclid(s: f64, length: f64) -> f64 {
     if (0.0..length).contains(&s) {
         return s;
     }
-    // The second lap, as a trial's progress is for a lap: `reduce`'s one subtraction that
-    // fits there (`2^0·L`), without its five comparisons first.
+    // The second lap (where a closed trial's progress spends one lap in each): the one
+    // subtraction `reduce` would make there, `2^0·L`, without its five comparisons first.
     if (length..2.0 * length).contains(&s) {
         return s - length;
     }
