@@ -97,6 +97,14 @@ pub struct Tracked<'a> {
     pub tangent: Unit<Vector>,
 }
 
+/// The bin of `bins` that holds `q` bins from the start (`q` truncated, at least the
+/// first, at most the last; NaN in the first). Through `u32`, since there are at most
+/// 100,000 bins: a shorter saturating conversion than to `usize`, with the same bin.
+#[inline]
+fn bin_index(q: f64, bins: usize) -> usize {
+    (q as u32 as usize).min(bins - 1)
+}
+
 impl Operator {
     /// A fresh operator for `path`, ticking every `dt` seconds, believing
     /// `params.initial_speed` everywhere, in bins of `bin_length` metres. `seed` drives the
@@ -196,6 +204,7 @@ impl Operator {
         self.believed.iter_mut().for_each(|v| *v = v0);
     }
 
+    #[inline]
     fn bin(&self, s: f64) -> usize {
         let s = if self.closed {
             // `rem_euclid` without its `fmod` for the first 64 laps either side.
@@ -203,7 +212,7 @@ impl Operator {
         } else {
             s.clamp(0.0, self.path_length)
         };
-        ((s * self.bins_per_m) as usize).min(self.believed.len() - 1)
+        bin_index(s * self.bins_per_m, self.believed.len())
     }
 
     /// The operator's own tracker of the hand on the path.
@@ -393,5 +402,42 @@ impl Operator {
             }
         }
         self.clear_pass_statistics();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bin_index;
+
+    #[test]
+    fn bin_index_matches_the_usize_conversion() {
+        let specials = [
+            f64::NAN,
+            -f64::NAN,
+            f64::NEG_INFINITY,
+            -1.5,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE,
+            0.999_999,
+            1.0,
+            41.5,
+            99_999.0,
+            99_999.999,
+            100_000.0,
+            4_294_967_295.0,
+            4_294_967_296.5,
+            1e300,
+            f64::INFINITY,
+        ];
+        for bins in [1, 2, 37, 100_000] {
+            for q in specials {
+                assert_eq!(
+                    bin_index(q, bins),
+                    (q as usize).min(bins - 1),
+                    "q = {q}, {bins} bins"
+                );
+            }
+        }
     }
 }
