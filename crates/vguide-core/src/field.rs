@@ -4,9 +4,9 @@
 use nalgebra::Unit;
 
 use crate::error::{CoreResult, non_negative};
-use crate::path::{Curve, Path, Point, Projection, Vector};
+use crate::path::{Curve, Locator, Path, Point, Projection, Vector};
 use crate::pause::PauseSchedule;
-use crate::speed::SpeedProfile;
+use crate::speed::{CircleSinusoid, SpeedProfile};
 
 /// Below this `|δ_r|` the preferred direction falls back to the tangent.
 const MIN_DIRECTION_NORM: f64 = 1e-9;
@@ -29,6 +29,9 @@ const MIN_DIRECTION_NORM: f64 = 1e-9;
 pub struct GuidanceField {
     path: Path,
     speed: SpeedProfile,
+    /// `speed` from a projection's angle, where the path is a circle and `speed` a
+    /// sinusoid of one cycle round it.
+    speed_on_circle: Option<CircleSinusoid>,
     correction_gain_per_m: f64,
     end_ramp_m: f64,
     pauses: PauseSchedule,
@@ -73,9 +76,14 @@ impl GuidanceField {
     ) -> CoreResult<Self> {
         non_negative("k_c", correction_gain_per_m)?;
         non_negative("end_ramp", end_ramp_m)?;
+        let speed_on_circle = match &path {
+            Path::Circle(circle) => CircleSinusoid::on_circle(&speed, circle.length()),
+            _ => None,
+        };
         Ok(Self {
             path,
             speed,
+            speed_on_circle,
             correction_gain_per_m,
             end_ramp_m,
             pauses: PauseSchedule::empty(),
@@ -150,20 +158,32 @@ impl GuidanceField {
             Unit::new_unchecked(raw * (1.0 / norm))
         };
         let push_factor = self.end_factor(s);
-        // A guide recorded as one table of samples has a speed entry per vertex: the
-        // segment the projection found is where the speed table's lookup starts.
-        let mut speed_hint = match projection.locator {
-            crate::path::Locator::Segment(i) => i,
-            _ => usize::MAX,
-        };
         FieldSample {
             s,
             nearest: projection.point,
             tangent,
             correction,
             direction,
-            desired_speed: self.speed.at_hinted(s, &mut speed_hint) * push_factor,
+            desired_speed: self.speed_at(projection) * push_factor,
             push_factor,
         }
+    }
+
+    /// The profile's speed at a projection: from its angle on a circle with a sinusoid of
+    /// one cycle round it ([`CircleSinusoid`]), else looked up at its `s`.
+    fn speed_at(&self, projection: &Projection) -> f64 {
+        // A guide recorded as one table of samples has a speed entry per vertex: the
+        // segment the projection found is where the speed table's lookup starts.
+        let mut speed_hint = match projection.locator {
+            Locator::Segment(i) => i,
+            Locator::Angle { s, cos, sin } if s == projection.s => {
+                if let Some(on_circle) = &self.speed_on_circle {
+                    return on_circle.at_angle(cos, sin);
+                }
+                usize::MAX
+            }
+            _ => usize::MAX,
+        };
+        self.speed.at_hinted(projection.s, &mut speed_hint)
     }
 }

@@ -41,6 +41,46 @@ pub enum SpeedProfile {
     },
 }
 
+/// A [`SpeedProfile::Sinusoid`] of one cycle over a circle, taken from the cosine and
+/// sine of the angle `θ = s / r` that a circle's projection carries
+/// ([`Locator::Angle`](crate::path::Locator::Angle)) instead of a cosine of its own:
+/// `max(0, v₀ + v₁ (cos θ cos φ − sin θ sin φ))`, [`SpeedProfile::at`] to a few ulps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CircleSinusoid {
+    mean: f64,
+    amplitude: f64,
+    cos_phase: f64,
+    sin_phase: f64,
+}
+
+impl CircleSinusoid {
+    /// `profile` on a circle of length `circle_length_m`, when it is a sinusoid of one
+    /// cycle over exactly that length (its argument `2π s / L + φ` is then `θ + φ`).
+    pub fn on_circle(profile: &SpeedProfile, circle_length_m: f64) -> Option<Self> {
+        match *profile {
+            SpeedProfile::Sinusoid {
+                mean,
+                amplitude,
+                cycles,
+                phase,
+                length,
+            } if cycles == 1.0 && length == circle_length_m => Some(Self {
+                mean,
+                amplitude,
+                cos_phase: phase.cos(),
+                sin_phase: phase.sin(),
+            }),
+            _ => None,
+        }
+    }
+
+    /// The speed where the angle's cosine and sine are `(cos, sin)`, m/s.
+    #[inline]
+    pub fn at_angle(&self, cos: f64, sin: f64) -> f64 {
+        (self.mean + self.amplitude * (cos * self.cos_phase - sin * self.sin_phase)).max(0.0)
+    }
+}
+
 impl SpeedProfile {
     /// Length over duration on a path of `length_m` (the mean moving speed), m/s: the time
     /// to travel the path at this profile, by the midpoint rule on 1000 pieces, with speeds

@@ -177,6 +177,54 @@ proptest! {
         }
     }
 
+    /// A lookup from an anchor is the plain lookup: bit for bit, with no anchor, off a
+    /// circle; on a circle the same point and tangent to 8 ulps of the angle `s / r` (which
+    /// the plain lookup rounds too, so the bound grows with `s`), turning from an anchor
+    /// it keeps while the turn is small and renews past it. The
+    /// walk's steps (up to 4 mm, and now and then a jump of up to a lap) take the turn
+    /// across the whole range the series serves.
+    #[test]
+    fn point_and_tangent_from_an_anchor_is_the_lookup(
+        which in 0usize..5,
+        start in 0.0f64..1.0,
+        steps in prop::collection::vec(-0.004f64..0.004, 200),
+        jumps in prop::collection::vec(0.0f64..1.0, 200),
+    ) {
+        let path = &shapes()[which];
+        let mut s = start * path.length();
+        let mut anchor = Locator::None;
+        let mut renewed = 0;
+        for (step, jump) in steps.iter().zip(&jumps) {
+            s += if *jump > 0.97 { jump * path.length() } else { *step };
+            let (point, tangent) = path.point_and_tangent(s);
+            let (from, tangent_from, next) = path.point_and_tangent_from(s, anchor);
+            match path {
+                Path::Circle(c) => {
+                    let angle_ulps = 8.0 * f64::EPSILON * (1.0 + (s / c.radius()).abs());
+                    prop_assert!((from - point).norm() <= c.radius() * angle_ulps, "s = {s}: {from:?} against {point:?}");
+                    prop_assert!((tangent_from.into_inner() - tangent.into_inner()).norm() <= angle_ulps);
+                    if next != anchor {
+                        renewed += 1;
+                        // A new anchor is taken where asked, at the exact angle.
+                        let anchored_here = matches!(next, Locator::Angle { s: at, .. } if at == s);
+                        prop_assert!(anchored_here, "{:?} for s = {}", next, s);
+                    }
+                }
+                _ => {
+                    prop_assert_eq!(from, point);
+                    prop_assert_eq!(tangent_from, tangent);
+                    prop_assert_eq!(next, Locator::None);
+                }
+            }
+            anchor = next;
+        }
+        if let Path::Circle(_) = path {
+            // 200 steps of at most 4 mm on a 5 cm circle: most answers turn from an
+            // anchor (a turn of 1/16 rad is 3.1 mm there).
+            prop_assert!(renewed < 120, "{renewed} anchors renewed in 200 lookups");
+        }
+    }
+
     /// The tracker's window search starts its lookups at the last projection's locator;
     /// whatever that locator says (right, stale or none), the answer is bit for bit the
     /// search of `tracking_window` by `nearest_in_range`, but on a circle, which turns
@@ -227,6 +275,40 @@ proptest! {
         prop_assert_eq!(table.at_hinted(s, &mut h).to_bits(), table.at(s).to_bits());
         let expected = ss.partition_point(|&c| c <= s).saturating_sub(1);
         prop_assert_eq!(h, expected);
+    }
+
+    /// The field's desired speed on a circle with a sinusoid of one cycle round it, taken
+    /// from the projection's angle, is the profile's speed at the projection's `s` to
+    /// rounding (1e-14 of the largest speed); with any other number of cycles, or on any
+    /// other path, it is that speed bit for bit.
+    #[test]
+    fn a_fields_speed_from_a_circles_angle_is_the_profiles(
+        which in 0usize..5,
+        mean in 0.02f64..0.1,
+        depth in 0.0f64..1.0,
+        phase in -4.0f64..4.0,
+        cycles in prop::sample::select(vec![1.0, 2.0, 0.5]),
+        start in 0.0f64..1.0,
+        step in prop::array::uniform3(-0.004f64..0.004),
+        offset in prop::array::uniform3(-0.01f64..0.01),
+    ) {
+        let path = shapes()[which].clone();
+        let amplitude = depth * mean;
+        let profile = SpeedProfile::sinusoid(mean, amplitude, cycles, phase, path.length()).unwrap();
+        let field = GuidanceField::new(path.clone(), profile.clone(), 10.0, 0.0).unwrap();
+        let mut tracker = Tracker::new(TrackingConfig::default()).unwrap();
+        let mut x = path.point(start * path.length()) + Vector::from(offset);
+        for _ in 0..60 {
+            let p = tracker.update(&path, &x);
+            let sample = field.evaluate(&x, &p);
+            let (speed, expected) = (sample.desired_speed, profile.at(p.s) * sample.push_factor);
+            if matches!(path, Path::Circle(_)) && cycles == 1.0 {
+                prop_assert!((speed - expected).abs() <= 1e-14 * (mean + amplitude), "s = {}: {} against {}", p.s, speed, expected);
+            } else {
+                prop_assert_eq!(speed.to_bits(), expected.to_bits());
+            }
+            x += Vector::from(step);
+        }
     }
 
     /// On a closed path a tracking window around `s` plus whole laps is the window around

@@ -87,6 +87,16 @@ pub trait Curve {
     fn point_and_tangent(&self, s: f64) -> (Point, Unit<Vector>) {
         (self.point(s), self.tangent(s))
     }
+    /// [`Curve::point_and_tangent`] for a query near earlier ones: `anchor` is the
+    /// [`Locator`] an earlier call returned (or [`Locator::None`]), and the one to hand the
+    /// next call comes back with the answer. A circle turns from the anchor's angle by a
+    /// short series instead of taking a cosine and sine, while the turn is small: the same
+    /// point and tangent to a few ulps. Other curves answer exactly, with no anchor.
+    fn point_and_tangent_from(&self, s: f64, anchor: Locator) -> (Point, Unit<Vector>, Locator) {
+        let _ = anchor;
+        let (point, tangent) = self.point_and_tangent(s);
+        (point, tangent, Locator::None)
+    }
     /// The globally nearest point to `x`.
     fn nearest(&self, x: &Point) -> Projection;
     /// The nearest point to `x` among those with arclength in `[s_lo, s_hi]`.
@@ -200,6 +210,9 @@ impl Curve for Path {
     }
     fn point_and_tangent(&self, s: f64) -> (Point, Unit<Vector>) {
         dispatch!(self, p => p.point_and_tangent(s))
+    }
+    fn point_and_tangent_from(&self, s: f64, anchor: Locator) -> (Point, Unit<Vector>, Locator) {
+        dispatch!(self, p => p.point_and_tangent_from(s, anchor))
     }
     fn nearest(&self, x: &Point) -> Projection {
         dispatch!(self, p => p.nearest(x))

@@ -25,7 +25,7 @@ use nalgebra::Unit;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use vguide_core::path::{Curve, Path, Point, Vector};
+use vguide_core::path::{Curve, Locator, Path, Point, Vector};
 use vguide_core::speed::SpeedProfile;
 use vguide_core::tracking::{Tracker, TrackerStep, TrackingConfig};
 
@@ -71,6 +71,9 @@ pub struct Operator {
     last_s: f64,
     /// Intent progress (same coordinate as `progress`), m.
     intent: f64,
+    /// Where the intended point's last lookup on the path anchored
+    /// ([`Curve::point_and_tangent_from`]): on a circle, an angle to turn from.
+    intent_anchor: Locator,
     cue: Vec<f64>,
     cue_head: usize,
     noise_state: Vector,
@@ -152,6 +155,7 @@ impl Operator {
             progress: 0.0,
             last_s: 0.0,
             intent: 0.0,
+            intent_anchor: Locator::None,
             cue: vec![0.0; delay_ticks + 1],
             cue_head: 0,
             noise_state: Vector::zeros(),
@@ -234,6 +238,7 @@ impl Operator {
         self.last_s = p.s;
         self.progress = 0.0;
         self.intent = 0.0;
+        self.intent_anchor = Locator::None;
         self.cue.iter_mut().for_each(|c| *c = 0.0);
         self.cue_head = 0;
         self.noise_state = Vector::zeros();
@@ -318,7 +323,8 @@ impl Operator {
         }
         let s_e = s_start + self.intent;
         let tremor = self.tremor_direction.as_ref() * (p.tremor_amplitude * self.tremor.next());
-        let (on_path, tangent_e) = path.point_and_tangent(s_e);
+        let (on_path, tangent_e, anchor) = path.point_and_tangent_from(s_e, self.intent_anchor);
+        self.intent_anchor = anchor;
         let x_e = on_path + tremor;
         let v_e = tangent_e.as_ref() * v_int;
         // Feedforward: the hand pre-compensates the resistance it expects at the intended
