@@ -25,6 +25,7 @@ pub mod stability;
 pub mod tank;
 pub mod teleop;
 pub mod tracking;
+pub mod turn;
 
 /// The types most programs need.
 pub mod prelude {

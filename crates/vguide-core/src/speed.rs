@@ -3,6 +3,7 @@
 use std::f64::consts::TAU;
 
 use crate::error::{CoreError, CoreResult, finite, non_negative, positive};
+use crate::turn::{MAX_SERIES_TURN_RAD, cos_sin_of_small, turned};
 
 /// A desired speed as a function of arclength, m/s. Never negative.
 ///
@@ -39,6 +40,29 @@ pub enum SpeedProfile {
         /// Speeds at those arclengths, m/s.
         v: Vec<f64>,
     },
+}
+
+/// Where a run of nearby speed lookups stands ([`SpeedProfile::at_from`]): a table's entry
+/// to search from, and a sinusoid's anchor, an argument with its cosine and sine, to turn
+/// from. Any cursor gives the right speed; a cursor from nearby queries, quickly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedCursor {
+    entry: usize,
+    arg: f64,
+    cos: f64,
+    sin: f64,
+}
+
+impl Default for SpeedCursor {
+    /// No entry, no anchor.
+    fn default() -> Self {
+        Self {
+            entry: usize::MAX,
+            arg: f64::NAN,
+            cos: 1.0,
+            sin: 0.0,
+        }
+    }
 }
 
 /// A [`SpeedProfile::Sinusoid`] of one cycle over a circle, taken from the cosine and
@@ -205,6 +229,38 @@ impl SpeedProfile {
     pub fn at(&self, s: f64) -> f64 {
         let mut hint = usize::MAX;
         self.at_hinted(s, &mut hint)
+    }
+
+    /// [`SpeedProfile::at`] for a run of nearby queries (a trial's progress, tick by
+    /// tick): a table is searched from the cursor's entry, and a sinusoid's cosine turns
+    /// from the cursor's anchor ([`crate::turn`]) while its argument `2π n s / L + φ` is
+    /// within [`MAX_SERIES_TURN_RAD`] of the anchor's, and is taken afresh (and anchored)
+    /// otherwise. The same speed as `at` to a few ulps of the argument (bit for bit for a
+    /// table or a constant), whatever cursor is given.
+    pub fn at_from(&self, s: f64, cursor: &mut SpeedCursor) -> f64 {
+        match self {
+            Self::Sinusoid {
+                mean,
+                amplitude,
+                cycles,
+                phase,
+                length,
+            } => {
+                let arg = TAU * cycles * s / length + phase;
+                // The anchor holds the cosine and sine of its own argument, so a turn from
+                // it is right whichever sinusoid made it. A NaN turn takes the cosine.
+                let turn = arg - cursor.arg;
+                let cos = if turn.abs() <= MAX_SERIES_TURN_RAD {
+                    turned((cursor.cos, cursor.sin), cos_sin_of_small(turn)).0
+                } else {
+                    let (sin, cos) = arg.sin_cos();
+                    (cursor.arg, cursor.cos, cursor.sin) = (arg, cos, sin);
+                    cos
+                };
+                (mean + amplitude * cos).max(0.0)
+            }
+            _ => self.at_hinted(s, &mut cursor.entry),
+        }
     }
 
     /// [`SpeedProfile::at`], with a recorded table searched from entry `*hint` (any value

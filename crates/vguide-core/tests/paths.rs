@@ -5,6 +5,7 @@ use nalgebra::Unit;
 use proptest::prelude::*;
 use vguide_core::path::Locator;
 use vguide_core::prelude::*;
+use vguide_core::speed::SpeedCursor;
 
 /// Nearest point by dense sampling: an independent, slow reference.
 fn brute_nearest(path: &Path, x: &Point, samples: usize) -> f64 {
@@ -308,6 +309,41 @@ proptest! {
                 prop_assert_eq!(speed.to_bits(), expected.to_bits());
             }
             x += Vector::from(step);
+        }
+    }
+
+    /// A sinusoid looked up from a cursor along a walk (steps up to 2 mm, now and then a
+    /// jump) is its plain lookup to 8 ulps of the argument times the amplitude, also when
+    /// the cursor was last moved by another sinusoid; a table and a constant are bit for
+    /// bit.
+    #[test]
+    fn a_speed_from_a_cursor_is_the_plain_lookup(
+        mean in 0.02f64..0.1,
+        depth in 0.0f64..1.0,
+        cycles in 0.5f64..5.0,
+        phase in -4.0f64..4.0,
+        length in 0.1f64..2.0,
+        steps in prop::collection::vec(-0.002f64..0.002, 100),
+        jumps in prop::collection::vec(0.0f64..1.0, 100),
+    ) {
+        let sinusoid = SpeedProfile::sinusoid(mean, depth * mean, cycles, phase, length).unwrap();
+        let other = SpeedProfile::sinusoid(mean, depth * mean, cycles + 0.3, -phase, length).unwrap();
+        let table = SpeedProfile::table(vec![0.0, 0.3 * length, length], vec![0.02, 0.09, 0.05]).unwrap();
+        let constant = SpeedProfile::constant(mean).unwrap();
+        let mut cursor = SpeedCursor::default();
+        let mut s = 0.5 * length;
+        for (k, (step, jump)) in steps.iter().zip(&jumps).enumerate() {
+            s += if *jump > 0.95 { jump * length } else { *step };
+            let arg = std::f64::consts::TAU * cycles * s / length + phase;
+            let tolerance = 8.0 * f64::EPSILON * (1.0 + arg.abs()) * depth * mean + f64::EPSILON * mean;
+            let (from, plain) = (sinusoid.at_from(s, &mut cursor), sinusoid.at(s));
+            prop_assert!((from - plain).abs() <= tolerance, "s = {}: {} against {}", s, from, plain);
+            if k % 7 == 3 {
+                // Another sinusoid moves the cursor; the next lookups must not care.
+                let _ = other.at_from(s + 0.01, &mut cursor);
+            }
+            prop_assert_eq!(table.at_from(s, &mut cursor).to_bits(), table.at(s).to_bits());
+            prop_assert_eq!(constant.at_from(s, &mut cursor).to_bits(), constant.at(s).to_bits());
         }
     }
 

@@ -2,7 +2,7 @@
 
 use vguide_core::controller::MasterSample;
 use vguide_core::path::{Curve, Vector};
-use vguide_core::speed::SpeedProfile;
+use vguide_core::speed::{SpeedCursor, SpeedProfile};
 use vguide_sim::Scenario;
 use vguide_sim::device::{DeviceParams, SimDevice};
 use vguide_sim::operator::{Operator, PassLesson, Tracked};
@@ -158,7 +158,7 @@ pub fn run_trial(
     let mut m = Measures::default();
     let (mut ticks, mut completed, mut faulted) = (0usize, false, false);
     // Where the target speed's last lookup landed: the next starts there.
-    let mut target_hint = usize::MAX;
+    let mut target_cursor = SpeedCursor::default();
     while ticks < max_ticks {
         let master = MasterSample {
             position: scenario.device.position(),
@@ -190,7 +190,7 @@ pub fn run_trial(
         let progress = operator.progress();
         let v_d = setup
             .target
-            .at_hinted(path.wrap(progress), &mut target_hint);
+            .at_from(path.wrap(progress), &mut target_cursor);
         let speed = master.velocity.norm();
         m.push(progress, speed, v_d, out.field.correction.norm());
         if let Some(buf) = trace.as_deref_mut() {

@@ -4,6 +4,7 @@ use nalgebra::Unit;
 
 use super::{Curve, Locator, Point, Projection, Vector, plane_basis, window_from_global};
 use crate::error::{CoreError, CoreResult};
+use crate::turn::{MAX_SERIES_TURN_RAD, cos_sin_of_small, turned};
 
 /// A full circle (closed), traversed counter-clockwise about its normal, starting at
 /// `center + radius·e1` where `(e1, e2, normal)` is a right-handed frame (`e1 = +x` for a
@@ -123,21 +124,19 @@ impl Curve for Circle {
         )
     }
     /// Turns from the anchor's angle when it is an [`Locator::Angle`] at most
-    /// [`MAX_ANCHOR_TURN`] away ([`cos_sin_of_small`]); otherwise takes the angle's cosine
-    /// and sine and anchors there. The anchor is kept while it serves, so that turns never
-    /// compound: every answer is at most one turn from an exact cosine and sine.
+    /// [`MAX_SERIES_TURN_RAD`] away ([`cos_sin_of_small`]: about 30 ticks at 1 kHz of a
+    /// hand at 0.1 m/s on the experiments' 5 cm circle); otherwise takes the angle's
+    /// cosine and sine and anchors there. The anchor is kept while it serves, so that turns
+    /// never compound: every answer is at most one turn from an exact cosine and sine.
     fn point_and_tangent_from(&self, s: f64, anchor: Locator) -> (Point, Unit<Vector>, Locator) {
         let (cos, sin, anchor) = match anchor {
             // The comparison fails for a NaN turn, which then takes the angle afresh.
             Locator::Angle { s: at, cos, sin }
-                if ((s - at) * self.per_radius).abs() <= MAX_ANCHOR_TURN =>
+                if ((s - at) * self.per_radius).abs() <= MAX_SERIES_TURN_RAD =>
             {
-                let (turn_cos, turn_sin) = cos_sin_of_small((s - at) * self.per_radius);
-                (
-                    cos * turn_cos - sin * turn_sin,
-                    sin * turn_cos + cos * turn_sin,
-                    anchor,
-                )
+                let turn = cos_sin_of_small((s - at) * self.per_radius);
+                let (cos, sin) = turned((cos, sin), turn);
+                (cos, sin, anchor)
             }
             _ => {
                 let (cos, sin) = self.angle(s);
@@ -197,25 +196,6 @@ const MAX_SERIES_TURN: f64 = 1.0 / 128.0;
 fn asin_of_small(t: f64) -> f64 {
     let t2 = t * t;
     t * (1.0 + t2 * (1.0 / 6.0 + t2 * (3.0 / 40.0 + t2 * (5.0 / 112.0))))
-}
-
-/// The largest turn from an anchor, rad, that [`Curve::point_and_tangent_from`] takes by
-/// [`cos_sin_of_small`] on a circle: about 30 ticks at 1 kHz of a hand at 0.1 m/s on the
-/// experiments' 5 cm circle.
-const MAX_ANCHOR_TURN: f64 = 1.0 / 16.0;
-
-/// `(cos t, sin t)` for `|t| <= MAX_ANCHOR_TURN` by their series to `t⁸` and `t⁹`; the
-/// first terms left out, `t¹⁰/10!` and `t¹¹/11!`, are below `3e-19` and `3e-20 |t|`
-/// there, far under an ulp.
-fn cos_sin_of_small(t: f64) -> (f64, f64) {
-    let t2 = t * t;
-    let cos =
-        1.0 + t2 * (-1.0 / 2.0 + t2 * (1.0 / 24.0 + t2 * (-1.0 / 720.0 + t2 * (1.0 / 40_320.0))));
-    let sin = t
-        * (1.0
-            + t2 * (-1.0 / 6.0
-                + t2 * (1.0 / 120.0 + t2 * (-1.0 / 5_040.0 + t2 * (1.0 / 362_880.0)))));
-    (cos, sin)
 }
 
 impl Circle {

@@ -28,10 +28,8 @@ impl Oscillator {
     /// This tick's `sin` of the phase; the phase then moves on by a step.
     pub(crate) fn next(&mut self) -> f64 {
         let now = self.sin;
-        (self.cos, self.sin) = (
-            self.cos * self.step_cos - self.sin * self.step_sin,
-            self.sin * self.step_cos + self.cos * self.step_sin,
-        );
+        (self.cos, self.sin) =
+            vguide_core::turn::turned((self.cos, self.sin), (self.step_cos, self.step_sin));
         now
     }
 }
