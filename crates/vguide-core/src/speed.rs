@@ -48,9 +48,7 @@ pub enum SpeedProfile {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedCursor {
     entry: usize,
-    arg: f64,
-    cos: f64,
-    sin: f64,
+    anchor: Anchor,
 }
 
 impl Default for SpeedCursor {
@@ -58,9 +56,36 @@ impl Default for SpeedCursor {
     fn default() -> Self {
         Self {
             entry: usize::MAX,
-            arg: f64::NAN,
-            cos: 1.0,
-            sin: 0.0,
+            anchor: Anchor {
+                arg: f64::NAN,
+                cos: 1.0,
+                sin: 0.0,
+            },
+        }
+    }
+}
+
+/// An argument and its cosine and sine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Anchor {
+    arg: f64,
+    cos: f64,
+    sin: f64,
+}
+
+impl Anchor {
+    /// `cos(arg)`: turned from the anchor while `arg` is within [`MAX_SERIES_TURN_RAD`] of
+    /// its own, else taken afresh and anchored there. The anchor holds the cosine and sine
+    /// of its own argument, so a turn from it is right whoever made it; a NaN turn takes
+    /// the cosine.
+    fn cos_of(&mut self, arg: f64) -> f64 {
+        let turn = arg - self.arg;
+        if turn.abs() <= MAX_SERIES_TURN_RAD {
+            turned((self.cos, self.sin), cos_sin_of_small(turn)).0
+        } else {
+            let (sin, cos) = arg.sin_cos();
+            *self = Self { arg, cos, sin };
+            cos
         }
     }
 }
@@ -238,35 +263,20 @@ impl SpeedProfile {
     /// otherwise. The same speed as `at` to a few ulps of the argument (bit for bit for a
     /// table or a constant), whatever cursor is given.
     pub fn at_from(&self, s: f64, cursor: &mut SpeedCursor) -> f64 {
-        match self {
-            Self::Sinusoid {
-                mean,
-                amplitude,
-                cycles,
-                phase,
-                length,
-            } => {
-                let arg = TAU * cycles * s / length + phase;
-                // The anchor holds the cosine and sine of its own argument, so a turn from
-                // it is right whichever sinusoid made it. A NaN turn takes the cosine.
-                let turn = arg - cursor.arg;
-                let cos = if turn.abs() <= MAX_SERIES_TURN_RAD {
-                    turned((cursor.cos, cursor.sin), cos_sin_of_small(turn)).0
-                } else {
-                    let (sin, cos) = arg.sin_cos();
-                    (cursor.arg, cursor.cos, cursor.sin) = (arg, cos, sin);
-                    cos
-                };
-                (mean + amplitude * cos).max(0.0)
-            }
-            _ => self.at_hinted(s, &mut cursor.entry),
-        }
+        self.at_hinted_turning(s, &mut cursor.entry, Some(&mut cursor.anchor))
     }
 
     /// [`SpeedProfile::at`], with a recorded table searched from entry `*hint` (any value
     /// gives the same speed; `usize::MAX` starts where an evenly sampled table would hold
     /// `s`). `*hint` is left at the entry found, for the next query nearby.
     pub fn at_hinted(&self, s: f64, hint: &mut usize) -> f64 {
+        self.at_hinted_turning(s, hint, None)
+    }
+
+    /// [`SpeedProfile::at_hinted`], with a sinusoid's cosine turned from `anchor` where
+    /// one is given.
+    #[inline]
+    fn at_hinted_turning(&self, s: f64, hint: &mut usize, anchor: Option<&mut Anchor>) -> f64 {
         match self {
             Self::Constant { speed } => *speed,
             Self::Sinusoid {
@@ -275,7 +285,14 @@ impl SpeedProfile {
                 cycles,
                 phase,
                 length,
-            } => (mean + amplitude * (TAU * cycles * s / length + phase).cos()).max(0.0),
+            } => {
+                let arg = TAU * cycles * s / length + phase;
+                let cos = match anchor {
+                    Some(anchor) => anchor.cos_of(arg),
+                    None => arg.cos(),
+                };
+                (mean + amplitude * cos).max(0.0)
+            }
             Self::Table { s: ss, v } => {
                 // Recorded profiles are sampled nearly evenly: without a hint, start where
                 // `s` would be.
