@@ -263,20 +263,21 @@ impl SpeedProfile {
     /// otherwise. The same speed as `at` to a few ulps of the argument (bit for bit for a
     /// table or a constant), whatever cursor is given.
     pub fn at_from(&self, s: f64, cursor: &mut SpeedCursor) -> f64 {
-        self.at_hinted_turning(s, &mut cursor.entry, Some(&mut cursor.anchor))
+        let SpeedCursor { entry, anchor } = cursor;
+        self.at_with(s, entry, |arg| anchor.cos_of(arg))
     }
 
     /// [`SpeedProfile::at`], with a recorded table searched from entry `*hint` (any value
     /// gives the same speed; `usize::MAX` starts where an evenly sampled table would hold
     /// `s`). `*hint` is left at the entry found, for the next query nearby.
     pub fn at_hinted(&self, s: f64, hint: &mut usize) -> f64 {
-        self.at_hinted_turning(s, hint, None)
+        self.at_with(s, hint, f64::cos)
     }
 
-    /// [`SpeedProfile::at_hinted`], with a sinusoid's cosine turned from `anchor` where
-    /// one is given.
+    /// [`SpeedProfile::at_hinted`] with `cos` for a sinusoid's cosine. Each caller's
+    /// `cos` makes a copy of its own, which inlines where it is called.
     #[inline]
-    fn at_hinted_turning(&self, s: f64, hint: &mut usize, anchor: Option<&mut Anchor>) -> f64 {
+    fn at_with(&self, s: f64, hint: &mut usize, cos: impl FnOnce(f64) -> f64) -> f64 {
         match self {
             Self::Constant { speed } => *speed,
             Self::Sinusoid {
@@ -285,14 +286,7 @@ impl SpeedProfile {
                 cycles,
                 phase,
                 length,
-            } => {
-                let arg = TAU * cycles * s / length + phase;
-                let cos = match anchor {
-                    Some(anchor) => anchor.cos_of(arg),
-                    None => arg.cos(),
-                };
-                (mean + amplitude * cos).max(0.0)
-            }
+            } => (mean + amplitude * cos(TAU * cycles * s / length + phase)).max(0.0),
             Self::Table { s: ss, v } => {
                 // Recorded profiles are sampled nearly evenly: without a hint, start where
                 // `s` would be.
