@@ -172,18 +172,14 @@ impl GuidanceField {
     /// The profile's speed at a projection: from its angle on a circle with a sinusoid of
     /// one cycle round it ([`CircleSinusoid`]), else looked up at its `s`.
     fn speed_at(&self, projection: &Projection) -> f64 {
-        // A guide recorded as one table of samples has a speed entry per vertex: the
-        // segment the projection found is where the speed table's lookup starts.
-        let mut speed_hint = match projection.locator {
-            Locator::Segment(i) => i,
-            Locator::Angle { s, cos, sin } if s == projection.s => {
-                if let Some(on_circle) = &self.speed_on_circle {
-                    return on_circle.at_angle(cos, sin);
-                }
-                usize::MAX
+        match (&self.speed_on_circle, projection.locator) {
+            (Some(on_circle), Locator::Angle { s, cos, sin }) if s == projection.s => {
+                on_circle.at_angle(cos, sin)
             }
-            _ => usize::MAX,
-        };
-        self.speed.at_hinted(projection.s, &mut speed_hint)
+            // A guide recorded as one table of samples has a speed entry per vertex: the
+            // segment the projection found is where the speed table's lookup starts.
+            (_, Locator::Segment(mut i)) => self.speed.at_hinted(projection.s, &mut i),
+            _ => self.speed.at(projection.s),
+        }
     }
 }

@@ -3,7 +3,7 @@
 use std::f64::consts::TAU;
 
 use crate::error::{CoreError, CoreResult, finite, non_negative, positive};
-use crate::turn::{MAX_SERIES_TURN_RAD, cos_sin_of_small, turned};
+use crate::turn::turned_by_small;
 
 /// A desired speed as a function of arclength, m/s. Never negative.
 ///
@@ -74,18 +74,18 @@ struct Anchor {
 }
 
 impl Anchor {
-    /// `cos(arg)`: turned from the anchor while `arg` is within [`MAX_SERIES_TURN_RAD`] of
+    /// `cos(arg)`: turned from the anchor while `arg` is within [`MAX_SERIES_TURN_RAD`](crate::turn::MAX_SERIES_TURN_RAD) of
     /// its own, else taken afresh and anchored there. The anchor holds the cosine and sine
     /// of its own argument, so a turn from it is right whoever made it; a NaN turn takes
     /// the cosine.
     fn cos_of(&mut self, arg: f64) -> f64 {
-        let turn = arg - self.arg;
-        if turn.abs() <= MAX_SERIES_TURN_RAD {
-            turned((self.cos, self.sin), cos_sin_of_small(turn)).0
-        } else {
-            let (sin, cos) = arg.sin_cos();
-            *self = Self { arg, cos, sin };
-            cos
+        match turned_by_small((self.cos, self.sin), arg - self.arg) {
+            Some((cos, _)) => cos,
+            None => {
+                let (sin, cos) = arg.sin_cos();
+                *self = Self { arg, cos, sin };
+                cos
+            }
         }
     }
 }
@@ -259,7 +259,7 @@ impl SpeedProfile {
     /// [`SpeedProfile::at`] for a run of nearby queries (a trial's progress, tick by
     /// tick): a table is searched from the cursor's entry, and a sinusoid's cosine turns
     /// from the cursor's anchor ([`crate::turn`]) while its argument `2π n s / L + φ` is
-    /// within [`MAX_SERIES_TURN_RAD`] of the anchor's, and is taken afresh (and anchored)
+    /// within [`MAX_SERIES_TURN_RAD`](crate::turn::MAX_SERIES_TURN_RAD) of the anchor's, and is taken afresh (and anchored)
     /// otherwise. The same speed as `at` to a few ulps of the argument (bit for bit for a
     /// table or a constant), whatever cursor is given.
     pub fn at_from(&self, s: f64, cursor: &mut SpeedCursor) -> f64 {

@@ -38,9 +38,17 @@ pub fn turned((cos, sin): (f64, f64), (turn_cos, turn_sin): (f64, f64)) -> (f64,
     )
 }
 
+/// The phasor `(cos, sin)` turned by `turn` rad when the series serves
+/// (`|turn| <= MAX_SERIES_TURN_RAD`), `None` otherwise (a NaN turn included): the one test
+/// every anchored lookup makes before it turns or takes its angle afresh.
+#[inline]
+pub fn turned_by_small(phasor: (f64, f64), turn: f64) -> Option<(f64, f64)> {
+    (turn.abs() <= MAX_SERIES_TURN_RAD).then(|| turned(phasor, cos_sin_of_small(turn)))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{MAX_SERIES_TURN_RAD, cos_sin_of_small, turned};
+    use super::{MAX_SERIES_TURN_RAD, cos_sin_of_small, turned, turned_by_small};
 
     #[test]
     fn the_series_is_cos_and_sin_to_an_ulp_across_its_range() {
@@ -58,6 +66,18 @@ mod tests {
                 t.sin()
             );
         }
+    }
+
+    #[test]
+    fn a_small_turn_is_turned_and_a_large_or_nan_one_is_not() {
+        let phasor = (0.3f64.cos(), 0.3f64.sin());
+        let small = cos_sin_of_small(MAX_SERIES_TURN_RAD);
+        assert_eq!(
+            turned_by_small(phasor, MAX_SERIES_TURN_RAD),
+            Some(turned(phasor, small))
+        );
+        assert_eq!(turned_by_small(phasor, 1.01 * MAX_SERIES_TURN_RAD), None);
+        assert_eq!(turned_by_small(phasor, f64::NAN), None);
     }
 
     #[test]

@@ -4,7 +4,7 @@ use nalgebra::Unit;
 
 use super::{Curve, Locator, Point, Projection, Vector, plane_basis, window_from_global};
 use crate::error::{CoreError, CoreResult};
-use crate::turn::{MAX_SERIES_TURN_RAD, cos_sin_of_small, turned};
+use crate::turn::turned_by_small;
 
 /// A full circle (closed), traversed counter-clockwise about its normal, starting at
 /// `center + radius·e1` where `(e1, e2, normal)` is a right-handed frame (`e1 = +x` for a
@@ -124,23 +124,23 @@ impl Curve for Circle {
         )
     }
     /// Turns from the anchor's angle when it is an [`Locator::Angle`] at most
-    /// [`MAX_SERIES_TURN_RAD`] away ([`cos_sin_of_small`]: about 30 ticks at 1 kHz of a
+    /// [`MAX_SERIES_TURN_RAD`](crate::turn::MAX_SERIES_TURN_RAD) away
+    /// ([`turned_by_small`]: about 30 ticks at 1 kHz of a
     /// hand at 0.1 m/s on the experiments' 5 cm circle); otherwise takes the angle's
     /// cosine and sine and anchors there. The anchor is kept while it serves, so that turns
     /// never compound: every answer is at most one turn from an exact cosine and sine.
     fn point_and_tangent_from(&self, s: f64, anchor: Locator) -> (Point, Unit<Vector>, Locator) {
-        let (cos, sin, anchor) = match anchor {
-            // The comparison fails for a NaN turn, which then takes the angle afresh.
-            Locator::Angle { s: at, cos, sin }
-                if ((s - at) * self.per_radius).abs() <= MAX_SERIES_TURN_RAD =>
-            {
-                let turn = cos_sin_of_small((s - at) * self.per_radius);
-                let (cos, sin) = turned((cos, sin), turn);
-                (cos, sin, anchor)
+        let from_anchor = match anchor {
+            Locator::Angle { s: at, cos, sin } => {
+                turned_by_small((cos, sin), (s - at) * self.per_radius)
             }
-            _ => {
+            _ => None,
+        };
+        let ((cos, sin), anchor) = match from_anchor {
+            Some(phasor) => (phasor, anchor),
+            None => {
                 let (cos, sin) = self.angle(s);
-                (cos, sin, Locator::Angle { s, cos, sin })
+                ((cos, sin), Locator::Angle { s, cos, sin })
             }
         };
         (
