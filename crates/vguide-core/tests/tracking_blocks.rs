@@ -188,6 +188,43 @@ fn on_a_smooth_guide_the_slopes_decide_from_a_few_projections() {
     );
 }
 
+/// Windows across the closed guide's seam (their segments run on from the last to the
+/// first): the slopes decide them as they do elsewhere, from a few projections with a few
+/// segments tested one by one, and find the scan's point.
+#[test]
+fn across_the_seam_the_slopes_decide_from_a_few_projections() {
+    let path = &*WAVY;
+    let step = path.length() / path.segment_count() as f64;
+    let trials = 400;
+    for k in 0..trials {
+        // Window centres from 40 segments before the seam to 40 after it, some windows
+        // starting before `s = 0` and some ending past `s = L`.
+        let centre = (k as f64 / trials as f64 - 0.5) * 80.0 * step;
+        let lap = path.length() * (k % 3) as f64;
+        let a = k as f64 * 0.7;
+        let ahead = (k % 61) as f64 - 30.0;
+        let x = path.point(centre + ahead * step)
+            + Vector::new(a.cos(), a.sin(), (1.3 * a).sin()) * 0.001;
+        let (lo, hi) = (lap + centre - 32.0 * step, lap + centre + 32.0 * step);
+        let (n, tested) = path
+            .slopes_projections(&x, lo, hi)
+            .unwrap_or_else(|| panic!("query {k}: the slopes did not decide"));
+        assert!(
+            n <= 4 && tested <= 24,
+            "query {k}: {n} projected, {tested} tested"
+        );
+        let scan = path.nearest_in_range_by_scan(&x, lo, hi);
+        let fast = path.nearest_in_range_by_slopes(&x, lo, hi);
+        assert!(
+            (fast.s - scan.s).abs() <= 1e-12,
+            "query {k}: {} against {}",
+            fast.s,
+            scan.s
+        );
+        assert!((fast.point - scan.point).norm() <= 1e-12, "query {k}");
+    }
+}
+
 /// The same guide a kilometre from the origin: a segment's length squared is below the
 /// rounding of a squared distance there, so the slopes hand every window over to the
 /// blocks, and the answer is still the scan's.

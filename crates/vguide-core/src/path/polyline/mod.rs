@@ -274,10 +274,18 @@ impl Polyline {
         // A closed polyline's `s` wraps into `[0, L)`. An open one's is not clamped: the
         // first segment holds all below it and the last all past it, so clamping changes
         // no answer (a NaN stays NaN either way).
-        let s = if self.closed { self.wrap(s) } else { s };
         let c = self.cumulative_s.as_slice();
         let last = c.len() - 2;
         let guess = guess.min(last);
+        let s = if self.closed {
+            // Inside the guess, `s` lies in `[0, L)`, where wrapping leaves it as it is.
+            if c[guess] <= s && s < c[guess + 1] {
+                return guess;
+            }
+            self.wrap(s)
+        } else {
+            s
+        };
         // Segment `i` holds `s` in `[c_i, c_{i+1})`; the first also holds what lies below
         // it, the last what lies at or past its end. Servo-rate lookups land on the guess
         // or a neighbour almost always.

@@ -215,29 +215,60 @@ impl Polyline {
         Some((best, (falling, rising)))
     }
 
+    /// The window's positions as at most two runs of plain segment indices `[start,
+    /// end)`: from its first segment to its end (or to the last segment of a closed
+    /// polyline), and on from segment 0 where it wraps the seam (empty otherwise).
+    #[inline(always)]
+    fn runs(&self, window: &WindowSegments) -> [(usize, usize); 2] {
+        let m = self.segment_count();
+        let end = window.first + window.count;
+        if end <= m {
+            [(window.first, end), (0, 0)]
+        } else {
+            [(window.first, m), (0, end - m)]
+        }
+    }
+
     /// How many segments at the window's start the distance from `x` surely falls along;
     /// adds to `tested` the segments of blocks it tested one by one.
     fn falling_prefix(&self, x: &Point, window: &WindowSegments, tested: &mut usize) -> usize {
-        let m = self.segment_count();
         let mut q = 0;
-        while q < window.count {
-            let (i, _) = self.window_segment(window, q);
+        for (start, end) in self.runs(window) {
+            if let Some(k) = self.first_not_falling(x, (start, end), tested) {
+                return q + (k - start);
+            }
+            q += end - start;
+        }
+        window.count
+    }
+
+    /// The first segment of `[start, end)` along which the distance from `x` does not
+    /// surely fall, a block's test at a time.
+    #[inline(always)]
+    fn first_not_falling(
+        &self,
+        x: &Point,
+        (start, end): (usize, usize),
+        tested: &mut usize,
+    ) -> Option<usize> {
+        let mut i = start;
+        while i < end {
             let block = i / BLOCK_SEGMENTS;
-            let n = (((block + 1) * BLOCK_SEGMENTS).min(m) - i).min(window.count - q);
+            let block_end = ((block + 1) * BLOCK_SEGMENTS).min(end);
             let view = self.slopes.view(block, x);
             if !self.slopes.block_falls(block, &view) {
-                *tested += n;
+                *tested += block_end - i;
                 let margin = view.margin();
-                for k in i..i + n {
+                for k in i..block_end {
                     let a = (x - self.vertices[k]).dot(&self.segment_direction[k]);
                     if a - (self.cumulative_s[k + 1] - self.cumulative_s[k]) <= margin {
-                        return q + (k - i);
+                        return Some(k);
                     }
                 }
             }
-            q += n;
+            i = block_end;
         }
-        window.count
+        None
     }
 
     /// The first window position from which the distance from `x` surely rises along
@@ -250,24 +281,48 @@ impl Polyline {
         floor: usize,
         tested: &mut usize,
     ) -> usize {
-        let mut q = window.count;
-        while q > floor {
-            let (i, _) = self.window_segment(window, q - 1);
-            let block = i / BLOCK_SEGMENTS;
-            let n = (i - block * BLOCK_SEGMENTS + 1).min(q - floor);
+        let [first_run, wrapped] = self.runs(window);
+        let wrapped_from = first_run.1 - first_run.0;
+        // The wrapped run's positions follow the first run's.
+        for (offset, (start, end)) in [(wrapped_from, wrapped), (0, first_run)] {
+            let lowest = start + floor.saturating_sub(offset);
+            if lowest < end {
+                if let Some(k) = self.last_not_rising(x, (lowest, end), tested) {
+                    return offset + (k - start) + 1;
+                }
+            }
+            if floor >= offset {
+                break;
+            }
+        }
+        floor
+    }
+
+    /// The last segment of `[start, end)` along which the distance from `x` does not
+    /// surely rise, a block's test at a time from the end.
+    #[inline(always)]
+    fn last_not_rising(
+        &self,
+        x: &Point,
+        (start, end): (usize, usize),
+        tested: &mut usize,
+    ) -> Option<usize> {
+        let mut i = end;
+        while i > start {
+            let block = (i - 1) / BLOCK_SEGMENTS;
+            let block_start = (block * BLOCK_SEGMENTS).max(start);
             let view = self.slopes.view(block, x);
             if !self.slopes.block_rises(block, &view) {
-                *tested += n;
+                *tested += i - block_start;
                 let margin = view.margin();
-                for k in 0..n {
-                    let j = i - k;
+                for j in (block_start..i).rev() {
                     if (x - self.vertices[j]).dot(&self.segment_direction[j]) >= -margin {
-                        return q - k;
+                        return Some(j);
                     }
                 }
             }
-            q -= n;
+            i = block_start;
         }
-        floor
+        None
     }
 }
