@@ -274,18 +274,18 @@ impl Polyline {
         // A closed polyline's `s` wraps into `[0, L)`. An open one's is not clamped: the
         // first segment holds all below it and the last all past it, so clamping changes
         // no answer (a NaN stays NaN either way).
-        let c = self.cumulative_s.as_slice();
-        let last = c.len() - 2;
-        let guess = guess.min(last);
         let s = if self.closed {
             // Inside the guess, `s` lies in `[0, L)`, where wrapping leaves it as it is.
-            if c[guess] <= s && s < c[guess + 1] {
+            if self.holds_within(guess, s) {
                 return guess;
             }
             self.wrap(s)
         } else {
             s
         };
+        let c = self.cumulative_s.as_slice();
+        let last = c.len() - 2;
+        let guess = guess.min(last);
         // Segment `i` holds `s` in `[c_i, c_{i+1})`; the first also holds what lies below
         // it, the last what lies at or past its end. Servo-rate lookups land on the guess
         // or a neighbour almost always.
@@ -303,6 +303,12 @@ impl Polyline {
                 .saturating_sub(1)
                 .min(last)
         }
+    }
+
+    /// True when segment `i` exists and holds `s` in `[c_i, c_{i+1})`.
+    fn holds_within(&self, i: usize, s: f64) -> bool {
+        let c = &self.cumulative_s;
+        i + 1 < c.len() && c[i] <= s && s < c[i + 1]
     }
 
     /// The point at (wrapped) arclength `s` on segment `i`.
@@ -396,9 +402,8 @@ impl Curve for Polyline {
         (lo, hi)
     }
     fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
-        let guess = self.segment_guess(near);
-        let (lo, hi, guesses) = self.window_near(s, half_width_m, guess);
-        self.nearest_in_range_near(x, (lo, hi), guesses)
+        let bounds = self.window_bounds(s, half_width_m, self.segment_guess(near));
+        self.nearest_in_bounds(x, &bounds)
     }
     // Kept out of line: inlined into every shape's tracker, it cost the circle's tick 2%.
     #[inline(never)]
@@ -413,14 +418,8 @@ impl Curve for Polyline {
         if self.closed || self.search != WindowSearch::Slopes {
             return self.nearest_in_window(x, s, half_width_m, near);
         }
-        let guess = self.segment_guess(near);
-        let bounds = self.window_bounds(s, half_width_m, guess);
-        // The last window's ends, a segment or two from this one's, unless the memo is
-        // another polyline's.
-        let guesses = memo
-            .window_of(self)
-            .unwrap_or_else(|| self.window_guesses(&bounds));
-        self.nearest_by_slopes_remembering(x, (bounds.lo, bounds.hi), guesses, memo)
+        let bounds = self.window_bounds(s, half_width_m, self.segment_guess(near));
+        self.nearest_by_slopes_remembering(x, &bounds, memo)
     }
     fn nearest_if_nearer(
         &self,

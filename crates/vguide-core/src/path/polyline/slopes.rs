@@ -13,6 +13,7 @@ use std::sync::atomic::Ordering;
 
 use super::super::blocks::BLOCK_SEGMENTS;
 use super::memo::WindowMemo;
+use super::tracking_window::WindowBounds;
 use super::window::Best;
 use super::{Curve, Point, Polyline, Projection};
 
@@ -21,12 +22,23 @@ use super::{Curve, Point, Polyline, Projection};
 pub(super) const TIE_MARGIN: f64 = 4e-15;
 
 /// A window's segments in order: position `q` is segment `first + q`, wrapped.
-#[derive(Debug, Clone, Copy)]
-struct WindowSegments {
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct WindowSegments {
     first: usize,
     count: usize,
     /// Unwrapped arclength of the lap the window starts in, m.
     lap_offset: f64,
+}
+
+impl WindowSegments {
+    /// Segments `first .. first + count` of the first lap.
+    pub(super) fn in_first_lap((first, count): (usize, usize)) -> Self {
+        Self {
+            first,
+            count,
+            lap_offset: 0.0,
+        }
+    }
 }
 
 impl Polyline {
@@ -70,10 +82,22 @@ impl Polyline {
             .unwrap_or_else(|| self.nearest_by_blocks_near(x, (s_lo, s_hi), guesses.0))
     }
 
+    /// [`Polyline::nearest_by_slopes_near`] over `[lo, hi]` (within the first lap) when
+    /// its segments are known to be `segments`, `(first, count)`.
+    pub(super) fn nearest_by_slopes_in(
+        &self,
+        x: &Point,
+        (lo, hi): (f64, f64),
+        segments: (usize, usize),
+    ) -> Projection {
+        self.nearest_between_slopes(x, (lo, hi), WindowSegments::in_first_lap(segments))
+            .unwrap_or_else(|| self.nearest_by_blocks_near(x, (lo, hi), segments.0))
+    }
+
     /// The segments of `[lo, hi]` (those starting below `hi`, the first always, as the scan
     /// visits them), the first and last searched from `guesses`; `None` when they would
     /// lap a closed path.
-    fn window_segments(
+    pub(super) fn window_segments(
         &self,
         (lo, hi, lap_offset): (f64, f64, f64),
         (lo_guess, hi_guess): (usize, usize),
@@ -128,20 +152,32 @@ impl Polyline {
         self.window_segment(window, q).1
     }
 
-    /// [`Polyline::nearest_by_slopes_near`] on an open polyline, answered from `memo`
-    /// where it still holds, and otherwise searched afresh with `memo` replaced by what
-    /// the search proves (or forgotten, when the slopes do not decide).
+    /// [`Polyline::nearest_by_slopes_near`] over the window `bounds` of an open polyline,
+    /// answered from `memo` where it still holds, and otherwise searched afresh with
+    /// `memo` replaced by what the search proves (or forgotten, when the slopes do not
+    /// decide).
     pub(super) fn nearest_by_slopes_remembering(
         &self,
         x: &Point,
-        (s_lo, s_hi): (f64, f64),
-        guesses: (usize, usize),
+        bounds: &WindowBounds,
         memo: &mut WindowMemo,
     ) -> Projection {
         debug_assert!(!self.closed);
-        let range = self.clip_range(s_lo, s_hi);
+        let range = self.clip_range(bounds.lo, bounds.hi);
         let (lo, hi, _) = range;
-        let decided = self.window_segments(range, guesses).and_then(|window| {
+        // The window's segments where the segment bound set them; otherwise looked up from
+        // the last window's ends, a segment or two from this one's (unless the memo is
+        // another polyline's).
+        let window = match bounds.segments(self.segment_count()) {
+            Some(segments) => Some(WindowSegments::in_first_lap(segments)),
+            None => {
+                let guesses = memo
+                    .window_of(self)
+                    .unwrap_or_else(|| self.window_guesses(bounds));
+                self.window_segments(range, guesses)
+            }
+        };
+        let decided = window.and_then(|window| {
             let segments = (window.first, window.count);
             if let Some(p) = self.nearest_from_memo(x, (lo, hi), segments, memo) {
                 return Some(p);
@@ -152,7 +188,8 @@ impl Polyline {
         });
         decided.unwrap_or_else(|| {
             memo.forget();
-            self.nearest_by_blocks_near(x, (s_lo, s_hi), guesses.0)
+            let guess = window.map_or_else(|| self.window_guesses(bounds).0, |w| w.first);
+            self.nearest_by_blocks_near(x, (bounds.lo, bounds.hi), guess)
         })
     }
 

@@ -106,6 +106,19 @@ impl Polyline {
 
     /// [`Curve::nearest_in_range`] with the segments at the range's start and end searched
     /// from `guesses` (the answer is the same for any guesses).
+    /// The nearest point in the window `bounds`: by slopes over its segments where the
+    /// segment bound set them ([`WindowBounds::segments`]), otherwise as
+    /// [`Polyline::nearest_in_range_near`] finds it from the window's guesses.
+    pub(super) fn nearest_in_bounds(&self, x: &Point, bounds: &WindowBounds) -> Projection {
+        let range = (bounds.lo, bounds.hi);
+        match bounds.segments(self.segment_count()) {
+            Some(segments) if self.search == WindowSearch::Slopes => {
+                self.nearest_by_slopes_in(x, range, segments)
+            }
+            _ => self.nearest_in_range_near(x, range, self.window_guesses(bounds)),
+        }
+    }
+
     pub(super) fn nearest_in_range_near(
         &self,
         x: &Point,
@@ -131,6 +144,21 @@ pub(super) struct WindowBounds {
     hi_at_vertex: bool,
 }
 
+impl WindowBounds {
+    /// The window's segments `(first, count)` when the segment bound set both its ends
+    /// within the polyline's first lap (`0 <= k − w` and `k + w + 1 < m`, with `w` =
+    /// [`MAX_WINDOW_SEGMENTS`]): `lo` and `hi` are then exactly the arclengths of
+    /// vertices `k − w` and `k + w + 1`, so the window is segments `k − w ..= k + w`, as a
+    /// lookup of its ends would find. `None` otherwise.
+    pub(super) fn segments(&self, segment_count: usize) -> Option<(usize, usize)> {
+        let w = MAX_WINDOW_SEGMENTS as isize;
+        let (first, end) = (self.k - w, self.k + w + 1);
+        let inside = first >= 0 && end < segment_count as isize;
+        (self.lo_at_vertex && self.hi_at_vertex && inside)
+            .then_some((first as usize, MAX_WINDOW_SEGMENTS * 2 + 1))
+    }
+}
+
 /// `(k.div_euclid(m), k.rem_euclid(m))` for a segment index `k` unwrapped around a closed
 /// polyline of `m` segments, without an integer division when `k` is within a lap of the
 /// range (as a tracking window's indices are).
@@ -150,6 +178,7 @@ fn wrap_index(k: isize, m: isize) -> (isize, usize) {
 mod tests {
     use proptest::prelude::*;
 
+    use super::super::slopes::WindowSegments;
     use super::super::{Curve, MAX_WINDOW_SEGMENTS, Point, Polyline};
 
     /// A wavy loop (or open stretch) of `n` vertices, unevenly spaced.
@@ -163,6 +192,48 @@ mod tests {
             })
             .collect();
         Polyline::new(vertices, closed).unwrap()
+    }
+
+    /// The dense loop's windows are bounded by segments, except those reaching across the
+    /// seam; a coarse loop's by the half width.
+    #[test]
+    fn windows_are_segment_bounded_on_dense_guides_away_from_the_seam() {
+        let (dense, coarse) = (wavy(20_000, true), wavy(50, true));
+        let step = dense.length() / 20_000.0;
+        for (s, bounded) in [
+            (0.1, true),
+            (0.5 * step, false),
+            (dense.length() - step, false),
+        ] {
+            let bounds = dense.window_bounds(s, 0.02, 0);
+            assert_eq!(bounds.segments(20_000).is_some(), bounded, "s = {s}");
+        }
+        let bounds = coarse.window_bounds(0.1, 0.02, 0);
+        assert_eq!(bounds.segments(50), None);
+        // Windows centred at and between the vertices within 80 segments of either end, on
+        // an open and a closed guide: where their segments are known, they are those a
+        // lookup finds.
+        for closed in [false, true] {
+            let poly = wavy(2_000, closed);
+            let m = poly.segment_count();
+            let near_ends = (0..80).chain(m - 80..m).map(|k| k as isize);
+            let mid = |k: isize| 0.5 * (poly.vertex_s(k) + poly.vertex_s(k + 1));
+            let (mut known, mut unknown) = (0, 0);
+            for s in near_ends.flat_map(|k| [poly.vertex_s(k), mid(k)]) {
+                let bounds = poly.window_bounds(s, 0.02, 0);
+                let looked_up = poly.window_segments(
+                    poly.clip_range(bounds.lo, bounds.hi),
+                    poly.window_guesses(&bounds),
+                );
+                if let Some(segments) = bounds.segments(m) {
+                    assert_eq!(Some(WindowSegments::in_first_lap(segments)), looked_up);
+                    known += 1;
+                } else {
+                    unknown += 1;
+                }
+            }
+            assert!(known > 20 && unknown > 20, "{known} known, {unknown} not");
+        }
     }
 
     proptest! {
@@ -196,6 +267,27 @@ mod tests {
                 poly.segment_guess_between(k, k + w + 1, bounds.hi)
             };
             prop_assert_eq!(poly.window_guesses(&bounds), (lo_expected, hi_expected));
+        }
+
+        /// Where the segment bound sets both ends of a window in the first lap, its
+        /// segments are those a lookup of its ends finds.
+        #[test]
+        fn segment_bounded_windows_are_the_looked_up_segments(
+            closed in any::<bool>(),
+            n in 40usize..3000,
+            at in 0.0f64..1.0,
+            half_width in 1e-4f64..0.05,
+            guess in 0usize..3000,
+        ) {
+            let poly = wavy(n, closed);
+            let bounds = poly.window_bounds(at * poly.length(), half_width, guess);
+            let looked_up = poly.window_segments(
+                poly.clip_range(bounds.lo, bounds.hi),
+                poly.window_guesses(&bounds),
+            );
+            if let Some(segments) = bounds.segments(poly.segment_count()) {
+                prop_assert_eq!(Some(WindowSegments::in_first_lap(segments)), looked_up);
+            }
         }
 
         #[test]
