@@ -194,6 +194,14 @@ mod tests {
         Polyline::new(vertices, closed).unwrap()
     }
 
+    /// The segments of the window `bounds` as a lookup of its ends finds them.
+    fn looked_up(poly: &Polyline, bounds: &super::WindowBounds) -> Option<WindowSegments> {
+        poly.window_segments(
+            poly.clip_range(bounds.lo, bounds.hi),
+            poly.window_guesses(bounds),
+        )
+    }
+
     /// The dense loop's windows are bounded by segments, except those reaching across the
     /// seam; a coarse loop's by the half width.
     #[test]
@@ -221,12 +229,9 @@ mod tests {
             let (mut known, mut unknown) = (0, 0);
             for s in near_ends.flat_map(|k| [poly.vertex_s(k), mid(k)]) {
                 let bounds = poly.window_bounds(s, 0.02, 0);
-                let looked_up = poly.window_segments(
-                    poly.clip_range(bounds.lo, bounds.hi),
-                    poly.window_guesses(&bounds),
-                );
                 if let Some(segments) = bounds.segments(m) {
-                    assert_eq!(Some(WindowSegments::in_first_lap(segments)), looked_up);
+                    let window = WindowSegments::in_first_lap(segments);
+                    assert_eq!(Some(window), looked_up(&poly, &bounds), "s = {s}");
                     known += 1;
                 } else {
                     unknown += 1;
@@ -239,14 +244,16 @@ mod tests {
     proptest! {
         /// Where the segment bound sets a window's end, its guess is that vertex's segment
         /// (wrapped round a closed polyline, clamped into an open one, as worked here);
-        /// elsewhere it is the guess interpolated by arclength.
+        /// elsewhere it is the guess interpolated by arclength. And where it sets both ends
+        /// within the first lap, the window's known segments are those a lookup of its
+        /// ends finds.
         #[test]
-        fn window_guesses_are_the_bounding_vertices_or_interpolated(
+        fn window_guesses_and_known_segments_are_the_lookups(
             closed in any::<bool>(),
-            n in 5usize..400,
+            n in 5usize..3000,
             at in 0.0f64..1.0,
             half_width in 1e-5f64..0.05,
-            guess in 0usize..400,
+            guess in 0usize..3000,
         ) {
             let poly = wavy(n, closed);
             let s = at * poly.length();
@@ -267,26 +274,9 @@ mod tests {
                 poly.segment_guess_between(k, k + w + 1, bounds.hi)
             };
             prop_assert_eq!(poly.window_guesses(&bounds), (lo_expected, hi_expected));
-        }
-
-        /// Where the segment bound sets both ends of a window in the first lap, its
-        /// segments are those a lookup of its ends finds.
-        #[test]
-        fn segment_bounded_windows_are_the_looked_up_segments(
-            closed in any::<bool>(),
-            n in 40usize..3000,
-            at in 0.0f64..1.0,
-            half_width in 1e-4f64..0.05,
-            guess in 0usize..3000,
-        ) {
-            let poly = wavy(n, closed);
-            let bounds = poly.window_bounds(at * poly.length(), half_width, guess);
-            let looked_up = poly.window_segments(
-                poly.clip_range(bounds.lo, bounds.hi),
-                poly.window_guesses(&bounds),
-            );
             if let Some(segments) = bounds.segments(poly.segment_count()) {
-                prop_assert_eq!(Some(WindowSegments::in_first_lap(segments)), looked_up);
+                let known = WindowSegments::in_first_lap(segments);
+                prop_assert_eq!(Some(known), looked_up(&poly, &bounds));
             }
         }
 
