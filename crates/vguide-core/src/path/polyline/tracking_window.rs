@@ -104,8 +104,6 @@ impl Polyline {
         self.segment_index(index)
     }
 
-    /// [`Curve::nearest_in_range`] with the segments at the range's start and end searched
-    /// from `guesses` (the answer is the same for any guesses).
     /// The nearest point in the window `bounds`: by slopes over its segments where the
     /// segment bound set them ([`WindowBounds::segments`]), otherwise as
     /// [`Polyline::nearest_in_range_near`] finds it from the window's guesses.
@@ -119,6 +117,8 @@ impl Polyline {
         }
     }
 
+    /// [`Curve::nearest_in_range`] with the segments at the range's start and end searched
+    /// from `guesses` (the answer is the same for any guesses).
     pub(super) fn nearest_in_range_near(
         &self,
         x: &Point,
