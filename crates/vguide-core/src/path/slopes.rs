@@ -9,30 +9,36 @@
 //!
 //! Each block of [`BLOCK_SEGMENTS`] segments keeps the cone of its directions (a mean unit
 //! direction `ū` and the largest `|u_k − ū|`), so one test decides for all its segments at
-//! once: `(x − c)·u_k ≥ (x − c)·ū − |x − c| |u_k − ū|` by Cauchy–Schwarz, with `c` the
-//! block's first vertex.
+//! once: `(x − c)·u_k ≥ x·ū − c·ū − |x − c| |u_k − ū|` by Cauchy–Schwarz, with `c` the
+//! block's first vertex. `c·ū` and the extent of the block's vertices along its directions
+//! are kept as one bias, and `|x − c|` is bounded by a walk's *reach*: the distance from
+//! `x` to the first block's origin it tests, plus the chords from origin to origin since
+//! (the triangle inequality). So a block's test is a dot product, a product and a
+//! comparison.
 
 use super::blocks::BLOCK_SEGMENTS;
 use super::{Point, Vector};
 
 /// How surely a segment must rise or fall before the search passes over it, m (relative to
-/// `1 + |x − c|²`): far above the rounding of `a_k`, so a certified segment truly rises or
-/// falls.
+/// `1 + |x|² + max |v|²`): far above the rounding of `a_k`, of a block's bias and of a
+/// reach, so a certified segment truly rises or falls.
 pub const SLOPE_MARGIN_M: f64 = 1e-12;
 
-/// One block's cone of directions and the extent of its vertices along them.
+/// One block's cone of directions, with the biases of its tests.
 #[derive(Debug, Clone, Copy)]
 struct Cone {
     /// The block's first vertex, the origin of the block's offsets.
     origin: Point,
     /// The normalised mean of the block's segment directions (zero if they cancel).
     mean_direction: Vector,
-    /// `max |u_k − ū|²`, padded for rounding.
-    spread_squared: f64,
-    /// `min (v_k − c)·u_k` over the block's segments, m.
-    least_start: f64,
-    /// `max (v_{k+1} − c)·u_k` over the block's segments, m.
-    greatest_end: f64,
+    /// `max |u_k − ū|`, padded for rounding.
+    spread: f64,
+    /// `c·ū + max (v_{k+1} − c)·u_k` over the block's segments, m.
+    fall_bias: f64,
+    /// `c·ū + min (v_k − c)·u_k` over the block's segments, m.
+    rise_bias: f64,
+    /// `|c − c'|`, `c'` the previous block's origin (0 for the first block), m.
+    from_previous: f64,
 }
 
 /// The cones of every block of a polyline's segments. A segment's own test reads the
@@ -41,93 +47,221 @@ struct Cone {
 #[derive(Debug, Clone)]
 pub struct SlopeBlocks {
     cones: Vec<Cone>,
+    /// `max |v|²` over the vertices, m²: the scale of the margin's rounding.
+    extent_squared: f64,
 }
 
-/// Where `x` stands against one block: the offset from the block's origin and the margin a
-/// segment's slope must clear.
+/// A bound on the distance from `x` to the origin of the block a walk over the blocks has
+/// reached: exact at the walk's first block, and grown by the chord to each next origin.
 #[derive(Debug, Clone, Copy)]
-pub struct BlockView {
-    /// `x − c`, m.
-    offset: Vector,
-    /// `|x − c|²`, m².
-    offset_squared: f64,
-    /// The margin for this `x`, m.
+pub struct Reach {
+    /// `x`, m.
+    x: Point,
+    /// The margin a slope must clear at `x`, m.
     margin: f64,
+    /// `>= |x − c|` for the reached block's origin `c`, m.
+    radius: f64,
 }
 
 impl SlopeBlocks {
     /// The cones of `directions.len()` segments through `vertices` (segment `k` joins
     /// vertex `k` to vertex `(k + 1) mod n`).
     pub fn new(vertices: &[Point], directions: &[Vector]) -> Self {
-        let n = vertices.len();
         let segments = directions.len();
-        let cones = (0..segments.div_ceil(BLOCK_SEGMENTS))
+        let cones: Vec<Cone> = (0..segments.div_ceil(BLOCK_SEGMENTS))
             .map(|b| {
                 let range = b * BLOCK_SEGMENTS..((b + 1) * BLOCK_SEGMENTS).min(segments);
-                let origin = vertices[range.start];
-                let sum: Vector = directions[range.clone()].iter().sum();
-                let norm = sum.norm();
-                let mean_direction = if norm > 1e-9 {
-                    sum / norm
-                } else {
-                    Vector::zeros()
+                let from_previous = match b {
+                    0 => 0.0,
+                    _ => (vertices[range.start] - vertices[range.start - BLOCK_SEGMENTS]).norm(),
                 };
-                let mut cone = Cone {
-                    origin,
-                    mean_direction,
-                    spread_squared: 0.0,
-                    least_start: f64::INFINITY,
-                    greatest_end: f64::NEG_INFINITY,
-                };
-                for k in range {
-                    let u = directions[k];
-                    let start = (vertices[k] - origin).dot(&u);
-                    let end = (vertices[(k + 1) % n] - origin).dot(&u);
-                    let spread = (u - mean_direction).norm() * (1.0 + 1e-9) + 1e-12;
-                    cone.spread_squared = cone.spread_squared.max(spread * spread);
-                    cone.least_start = cone.least_start.min(start);
-                    cone.greatest_end = cone.greatest_end.max(end);
-                }
-                cone
+                Cone::of_block(vertices, directions, range, from_previous)
             })
             .collect();
-        Self { cones }
-    }
-
-    /// `x` seen from block `b`'s origin.
-    #[inline(always)]
-    pub fn view(&self, b: usize, x: &Point) -> BlockView {
-        let offset = x - self.cones[b].origin;
-        let offset_squared = offset.norm_squared();
-        BlockView {
-            offset,
-            offset_squared,
-            margin: SLOPE_MARGIN_M * (1.0 + offset_squared),
+        let extent_squared = vertices
+            .iter()
+            .map(|v| v.coords.norm_squared())
+            .fold(0.0, f64::max);
+        Self {
+            cones,
+            extent_squared,
         }
     }
 
-    /// Whether the distance from `x` surely falls along every segment of block `b`.
-    #[inline(always)]
-    pub fn block_falls(&self, b: usize, view: &BlockView) -> bool {
-        let cone = &self.cones[b];
-        // a_k − h_k = (x − c)·u_k − (v_{k+1} − c)·u_k ≥ (x − c)·ū − |x − c| spread − end.
-        let y = view.offset.dot(&cone.mean_direction) - cone.greatest_end - view.margin;
-        y > 0.0 && y * y > view.offset_squared * cone.spread_squared
+    /// The margin a slope must clear at `x`, m: `6 ε_s (1 + |x|² + max |v|²)` with `ε_s`
+    /// [`SLOPE_MARGIN_M`]. It exceeds `ε_s (1 + |x − c|²)` for any vertex `c` by at least
+    /// `ε_s (1 + 2 (|x| + |c|))`, which holds the rounding of `x·ū`, a bias and a reach
+    /// (each a few ulps of `|x| + |c|` or less).
+    pub fn margin(&self, x: &Point) -> f64 {
+        6.0 * SLOPE_MARGIN_M * (1.0 + x.coords.norm_squared() + self.extent_squared)
     }
 
-    /// Whether the distance from `x` surely rises along every segment of block `b`.
+    /// A walk's reach from block `b`, at `x` with `margin` ([`SlopeBlocks::margin`]).
     #[inline(always)]
-    pub fn block_rises(&self, b: usize, view: &BlockView) -> bool {
+    pub fn reach(&self, b: usize, x: &Point, margin: f64) -> Reach {
+        Reach {
+            x: *x,
+            margin,
+            radius: (x - self.cones[b].origin).norm(),
+        }
+    }
+
+    /// `reach` carried between blocks `b` and `b + 1`, either way.
+    #[inline(always)]
+    pub fn step(&self, reach: &mut Reach, b: usize) {
+        reach.radius += self.cones[b + 1].from_previous;
+    }
+
+    /// Whether the distance from `x` surely falls along every segment of block `b`, with
+    /// `reach` at `b`.
+    #[inline(always)]
+    pub fn block_falls(&self, b: usize, reach: &Reach) -> bool {
         let cone = &self.cones[b];
-        // −a_k = (v_k − c)·u_k − (x − c)·u_k ≥ start − (x − c)·ū − |x − c| spread.
-        let z = cone.least_start - view.offset.dot(&cone.mean_direction) - view.margin;
-        z > 0.0 && z * z > view.offset_squared * cone.spread_squared
+        // a_k − h_k = (x − c)·u_k − (v_{k+1} − c)·u_k ≥ x·ū − fall_bias − |x − c| spread.
+        let y = reach.x.coords.dot(&cone.mean_direction) - cone.fall_bias - reach.margin;
+        y > reach.radius * cone.spread
+    }
+
+    /// Whether the distance from `x` surely rises along every segment of block `b`, with
+    /// `reach` at `b`.
+    #[inline(always)]
+    pub fn block_rises(&self, b: usize, reach: &Reach) -> bool {
+        let cone = &self.cones[b];
+        // −a_k = (v_k − c)·u_k − (x − c)·u_k ≥ rise_bias − x·ū − |x − c| spread.
+        let z = cone.rise_bias - reach.x.coords.dot(&cone.mean_direction) - reach.margin;
+        z > reach.radius * cone.spread
     }
 }
 
-impl BlockView {
-    /// The margin a segment's `a_k` must clear, m.
-    pub fn margin(&self) -> f64 {
-        self.margin
+impl Cone {
+    /// The cone of the segments `range`, whose first vertex is `from_previous` from the
+    /// previous block's.
+    fn of_block(
+        vertices: &[Point],
+        directions: &[Vector],
+        range: std::ops::Range<usize>,
+        from_previous: f64,
+    ) -> Self {
+        let n = vertices.len();
+        let origin = vertices[range.start];
+        let sum: Vector = directions[range.clone()].iter().sum();
+        let norm = sum.norm();
+        let mean_direction = if norm > 1e-9 {
+            sum / norm
+        } else {
+            Vector::zeros()
+        };
+        let (mut spread, mut least_start, mut greatest_end) =
+            (0.0_f64, f64::INFINITY, f64::NEG_INFINITY);
+        for k in range {
+            let u = directions[k];
+            let start = (vertices[k] - origin).dot(&u);
+            let end = (vertices[(k + 1) % n] - origin).dot(&u);
+            spread = spread.max((u - mean_direction).norm() * (1.0 + 1e-9) + 1e-12);
+            least_start = least_start.min(start);
+            greatest_end = greatest_end.max(end);
+        }
+        let along = origin.coords.dot(&mean_direction);
+        Self {
+            origin,
+            mean_direction,
+            spread,
+            fall_bias: along + greatest_end,
+            rise_bias: along + least_start,
+            from_previous,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small xorshift generator: the cases are the same on every run.
+    struct Rng(u64);
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            lo + (hi - lo) * (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn vector(&mut self, half: f64) -> Vector {
+            Vector::new(
+                self.uniform(-half, half),
+                self.uniform(-half, half),
+                self.uniform(-half, half),
+            )
+        }
+    }
+
+    /// An open curve of `segments` segments, 0.2–1.5 m long, turning up to about 0.6 rad
+    /// a vertex, and its unit directions.
+    fn curve(rng: &mut Rng, segments: usize) -> (Vec<Point>, Vec<Vector>) {
+        let mut vertices = vec![Point::from(rng.vector(1.0))];
+        let mut heading = Vector::x();
+        for _ in 0..segments {
+            heading = (heading + rng.vector(0.35)).normalize();
+            let next = vertices[vertices.len() - 1] + heading * rng.uniform(0.2, 1.5);
+            vertices.push(next);
+        }
+        let directions = vertices
+            .windows(2)
+            .map(|w| (w[1] - w[0]).normalize())
+            .collect();
+        (vertices, directions)
+    }
+
+    /// Every block a walk certifies, forward from the first block or back from the last,
+    /// truly falls (or rises) along each of its segments: with the reach grown by the chord
+    /// at each step, and the margin, the cone's bound holds wherever the walk goes.
+    #[test]
+    fn a_walk_certifies_only_blocks_that_truly_fall_or_rise() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut falls, mut rises) = (0, 0);
+        for case in 0..3000 {
+            let (vertices, directions) = curve(&mut rng, 24 + case % 57);
+            let blocks = SlopeBlocks::new(&vertices, &directions);
+            let near = vertices[(rng.uniform(0.0, 1.0) * vertices.len() as f64) as usize];
+            let x = near + rng.vector(4.0);
+            let margin = blocks.margin(&x);
+            let count = blocks.cones.len();
+            let slope = |k: usize| (x - vertices[k]).dot(&directions[k]);
+            let segments =
+                |b: usize| b * BLOCK_SEGMENTS..((b + 1) * BLOCK_SEGMENTS).min(directions.len());
+            let mut reach = blocks.reach(0, &x, margin);
+            for b in 0..count {
+                if blocks.block_falls(b, &reach) {
+                    falls += 1;
+                    for k in segments(b) {
+                        let falls_by = slope(k) - (vertices[k + 1] - vertices[k]).norm();
+                        assert!(
+                            falls_by > 0.0,
+                            "case {case}, block {b}, segment {k}: {falls_by}"
+                        );
+                    }
+                }
+                if b + 1 < count {
+                    blocks.step(&mut reach, b);
+                }
+            }
+            let mut reach = blocks.reach(count - 1, &x, margin);
+            for b in (0..count).rev() {
+                if blocks.block_rises(b, &reach) {
+                    rises += 1;
+                    for k in segments(b) {
+                        assert!(slope(k) < 0.0, "case {case}, block {b}, segment {k}");
+                    }
+                }
+                if b > 0 {
+                    blocks.step(&mut reach, b - 1);
+                }
+            }
+        }
+        // Not vacuous: many blocks were certified each way.
+        assert!(
+            falls > 1000 && rises > 1000,
+            "{falls} falling, {rises} rising"
+        );
     }
 }

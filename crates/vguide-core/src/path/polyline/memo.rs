@@ -10,7 +10,6 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use super::super::slopes::SLOPE_MARGIN_M;
 use super::slopes::TIE_MARGIN;
 use super::window::Best;
 use super::{Point, Polyline, Projection};
@@ -88,9 +87,8 @@ impl Polyline {
             .map(|k| slope(k) - (self.cumulative_s[k + 1] - self.cumulative_s[k]))
             .fold(f64::INFINITY, f64::min);
         let rises_by = (b..end).map(|k| -slope(k)).fold(f64::INFINITY, f64::min);
-        // Far above the rounding of any `a_k` and of `|x − x₀|`, and no smaller than the
-        // search's own margin (`|x − c|² <= 2 (|x|² + |c|²)`).
-        let margin = SLOPE_MARGIN_M * (1.0 + 2.0 * (self.extent_squared + x.coords.norm_squared()));
+        // The search's own margin: far above the rounding of any `a_k` and of `|x − x₀|`.
+        let margin = self.slopes.margin(x);
         WindowMemo {
             polyline: self.id,
             x: *x,

@@ -59,8 +59,9 @@ impl Polyline {
         let range = self.clip_range(s_lo, s_hi);
         let window = self.window_segments(range, (0, 0))?;
         let mut tested = 0;
-        let falling = self.falling_prefix(x, &window, &mut tested);
-        let rising = self.rising_suffix(x, &window, falling, &mut tested);
+        let margin = self.slopes.margin(x);
+        let falling = self.falling_prefix(x, &window, margin, &mut tested);
+        let rising = self.rising_suffix(x, &window, (falling, margin), &mut tested);
         self.nearest_between_slopes(x, (range.0, range.1), window)?;
         Some((
             (rising + 1).min(window.count) - falling.saturating_sub(1),
@@ -216,8 +217,9 @@ impl Polyline {
         window: &WindowSegments,
     ) -> Option<(Best, (usize, usize))> {
         let mut tested = 0;
-        let falling = self.falling_prefix(x, window, &mut tested);
-        let rising = self.rising_suffix(x, window, falling, &mut tested);
+        let margin = self.slopes.margin(x);
+        let falling = self.falling_prefix(x, window, margin, &mut tested);
+        let rising = self.rising_suffix(x, window, (falling, margin), &mut tested);
         let first = falling.saturating_sub(1);
         let end = (rising + 1).min(window.count);
         let mut best = Best {
@@ -266,12 +268,19 @@ impl Polyline {
         }
     }
 
-    /// How many segments at the window's start the distance from `x` surely falls along;
+    /// How many segments at the window's start the distance from `x` surely falls along
+    /// (by `margin`, [`SlopeBlocks::margin`](super::super::slopes::SlopeBlocks::margin));
     /// adds to `tested` the segments of blocks it tested one by one.
-    fn falling_prefix(&self, x: &Point, window: &WindowSegments, tested: &mut usize) -> usize {
+    fn falling_prefix(
+        &self,
+        x: &Point,
+        window: &WindowSegments,
+        margin: f64,
+        tested: &mut usize,
+    ) -> usize {
         let mut q = 0;
         for (start, end) in self.runs(window) {
-            if let Some(k) = self.first_not_falling(x, (start, end), tested) {
+            if let Some(k) = self.first_not_falling(x, (start, end), margin, tested) {
                 return q + (k - start);
             }
             q += end - start;
@@ -286,16 +295,19 @@ impl Polyline {
         &self,
         x: &Point,
         (start, end): (usize, usize),
+        margin: f64,
         tested: &mut usize,
     ) -> Option<usize> {
+        if start >= end {
+            return None;
+        }
+        let mut block = start / BLOCK_SEGMENTS;
+        let mut reach = self.slopes.reach(block, x, margin);
         let mut i = start;
-        while i < end {
-            let block = i / BLOCK_SEGMENTS;
+        loop {
             let block_end = ((block + 1) * BLOCK_SEGMENTS).min(end);
-            let view = self.slopes.view(block, x);
-            if !self.slopes.block_falls(block, &view) {
+            if !self.slopes.block_falls(block, &reach) {
                 *tested += block_end - i;
-                let margin = view.margin();
                 for k in i..block_end {
                     let a = (x - self.vertices[k]).dot(&self.segment_direction[k]);
                     if a - (self.cumulative_s[k + 1] - self.cumulative_s[k]) <= margin {
@@ -303,19 +315,23 @@ impl Polyline {
                     }
                 }
             }
+            if block_end == end {
+                return None;
+            }
             i = block_end;
+            self.slopes.step(&mut reach, block);
+            block += 1;
         }
-        None
     }
 
-    /// The first window position from which the distance from `x` surely rises along
-    /// every segment to the window's end, no lower than `floor`; adds to `tested` the
-    /// segments of blocks it tested one by one.
+    /// The first window position from which the distance from `x` surely rises (by
+    /// `margin`) along every segment to the window's end, no lower than `floor`; adds to
+    /// `tested` the segments of blocks it tested one by one.
     fn rising_suffix(
         &self,
         x: &Point,
         window: &WindowSegments,
-        floor: usize,
+        (floor, margin): (usize, f64),
         tested: &mut usize,
     ) -> usize {
         let [first_run, wrapped] = self.runs(window);
@@ -324,7 +340,7 @@ impl Polyline {
         for (offset, (start, end)) in [(wrapped_from, wrapped), (0, first_run)] {
             let lowest = start + floor.saturating_sub(offset);
             if lowest < end {
-                if let Some(k) = self.last_not_rising(x, (lowest, end), tested) {
+                if let Some(k) = self.last_not_rising(x, (lowest, end), margin, tested) {
                     return offset + (k - start) + 1;
                 }
             }
@@ -335,31 +351,35 @@ impl Polyline {
         floor
     }
 
-    /// The last segment of `[start, end)` along which the distance from `x` does not
-    /// surely rise, a block's test at a time from the end.
+    /// The last segment of `[start, end)` (not empty) along which the distance from `x`
+    /// does not surely rise, a block's test at a time from the end.
     #[inline(always)]
     fn last_not_rising(
         &self,
         x: &Point,
         (start, end): (usize, usize),
+        margin: f64,
         tested: &mut usize,
     ) -> Option<usize> {
+        let mut block = (end - 1) / BLOCK_SEGMENTS;
+        let mut reach = self.slopes.reach(block, x, margin);
         let mut i = end;
-        while i > start {
-            let block = (i - 1) / BLOCK_SEGMENTS;
+        loop {
             let block_start = (block * BLOCK_SEGMENTS).max(start);
-            let view = self.slopes.view(block, x);
-            if !self.slopes.block_rises(block, &view) {
+            if !self.slopes.block_rises(block, &reach) {
                 *tested += i - block_start;
-                let margin = view.margin();
                 for j in (block_start..i).rev() {
                     if (x - self.vertices[j]).dot(&self.segment_direction[j]) >= -margin {
                         return Some(j);
                     }
                 }
             }
+            if block_start == start {
+                return None;
+            }
             i = block_start;
+            block -= 1;
+            self.slopes.step(&mut reach, block);
         }
-        None
     }
 }
