@@ -13,8 +13,10 @@
 //! block's first vertex. `c·ū` and the extent of the block's vertices along its directions
 //! are kept as one bias, and `|x − c|` is bounded by a walk's *reach*: the distance from
 //! `x` to the first block's origin it tests, plus the chords from origin to origin since
-//! (the triangle inequality). So a block's test is a dot product, a product and a
-//! comparison.
+//! (the triangle inequality), except across blocks along which the distance is already
+//! known to fall. So a block's test is a dot product, a product and a comparison.
+
+use std::ops::Range;
 
 use super::blocks::BLOCK_SEGMENTS;
 use super::{Point, Vector};
@@ -24,11 +26,12 @@ use super::{Point, Vector};
 /// reach, so a certified segment truly rises or falls.
 pub const SLOPE_MARGIN_M: f64 = 1e-12;
 
-/// One block's cone of directions, with the biases of its tests.
+/// Blocks in a group whose one cone a falling walk tests before its blocks'.
+const GROUP_BLOCKS: usize = 4;
+
+/// One block's cone of directions, with the biases of its tests (what a test reads first).
 #[derive(Debug, Clone, Copy)]
 struct Cone {
-    /// The block's first vertex, the origin of the block's offsets.
-    origin: Point,
     /// The normalised mean of the block's segment directions (zero if they cancel).
     mean_direction: Vector,
     /// `max |u_k − ū|`, padded for rounding.
@@ -37,6 +40,8 @@ struct Cone {
     fall_bias: f64,
     /// `c·ū + min (v_k − c)·u_k` over the block's segments, m.
     rise_bias: f64,
+    /// `|c' − c|`, `c'` the next block's origin (0 for the last block), m.
+    to_next: f64,
     /// `|c − c'|`, `c'` the previous block's origin (0 for the first block), m.
     from_previous: f64,
 }
@@ -46,13 +51,19 @@ struct Cone {
 /// a separate per-segment table made the tick slower for all its fewer instructions.
 #[derive(Debug, Clone)]
 pub struct SlopeBlocks {
+    /// Eight words a block: one cache line.
     cones: Vec<Cone>,
+    /// The cones of groups of [`GROUP_BLOCKS`] blocks, each from its first block's origin.
+    groups: Vec<Cone>,
+    /// Each block's first vertex `c`, the origin of its offsets.
+    origins: Vec<Point>,
     /// `max |v|²` over the vertices, m²: the scale of the margin's rounding.
     extent_squared: f64,
 }
 
 /// A bound on the distance from `x` to the origin of the block a walk over the blocks has
-/// reached: exact at the walk's first block, and grown by the chord to each next origin.
+/// reached: exact at the walk's first block, and grown by the chord to each next origin
+/// where the distance is not known to fall on the way.
 #[derive(Debug, Clone, Copy)]
 pub struct Reach {
     /// `x`, m.
@@ -68,22 +79,35 @@ impl SlopeBlocks {
     /// vertex `k` to vertex `(k + 1) mod n`).
     pub fn new(vertices: &[Point], directions: &[Vector]) -> Self {
         let segments = directions.len();
-        let cones: Vec<Cone> = (0..segments.div_ceil(BLOCK_SEGMENTS))
+        let blocks = segments.div_ceil(BLOCK_SEGMENTS);
+        // The chord from block `b`'s origin to the next's.
+        let chord = |b: usize| match b + 1 < blocks {
+            true => (vertices[(b + 1) * BLOCK_SEGMENTS] - vertices[b * BLOCK_SEGMENTS]).norm(),
+            false => 0.0,
+        };
+        let cones: Vec<Cone> = (0..blocks)
             .map(|b| {
                 let range = b * BLOCK_SEGMENTS..((b + 1) * BLOCK_SEGMENTS).min(segments);
-                let from_previous = match b {
-                    0 => 0.0,
-                    _ => (vertices[range.start] - vertices[range.start - BLOCK_SEGMENTS]).norm(),
-                };
-                Cone::of_block(vertices, directions, range, from_previous)
+                let from_previous = if b > 0 { chord(b - 1) } else { 0.0 };
+                Cone::of_block(vertices, directions, range, (from_previous, chord(b)))
             })
             .collect();
         let extent_squared = vertices
             .iter()
             .map(|v| v.coords.norm_squared())
             .fold(0.0, f64::max);
+        let group_segments = GROUP_BLOCKS * BLOCK_SEGMENTS;
+        let groups = (0..segments.div_ceil(group_segments))
+            .map(|g| {
+                let range = g * group_segments..((g + 1) * group_segments).min(segments);
+                Cone::of_block(vertices, directions, range, (0.0, 0.0))
+            })
+            .collect();
+        let origins = (0..blocks).map(|b| vertices[b * BLOCK_SEGMENTS]).collect();
         Self {
             cones,
+            groups,
+            origins,
             extent_squared,
         }
     }
@@ -102,45 +126,81 @@ impl SlopeBlocks {
         Reach {
             x: *x,
             margin,
-            radius: (x - self.cones[b].origin).norm(),
+            radius: (x - self.origins[b]).norm(),
         }
     }
 
-    /// `reach` carried between blocks `b` and `b + 1`, either way.
+    /// The first of `blocks` along which the distance from `x` does not surely fall, by
+    /// one test a block from the first, `reach` at it; `reach` then holds at the block
+    /// returned. `None` when it surely falls along them all.
+    ///
+    /// The reach needs no chord while blocks pass: the distance falls along a passed
+    /// block's segments, which run from its origin to the next one's, so that origin is
+    /// nearer `x` than the one `reach` bounds.
     #[inline(always)]
-    pub fn step(&self, reach: &mut Reach, b: usize) {
-        reach.radius += self.cones[b + 1].from_previous;
+    pub fn first_not_falling(&self, blocks: Range<usize>, reach: &Reach) -> Option<usize> {
+        let mut b = blocks.start;
+        while b < blocks.end {
+            if b % GROUP_BLOCKS == 0 && self.groups[b / GROUP_BLOCKS].falls(reach) {
+                b += GROUP_BLOCKS;
+                continue;
+            }
+            if !self.cones[b].falls(reach) {
+                return Some(b);
+            }
+            b += 1;
+        }
+        None
     }
 
-    /// Whether the distance from `x` surely falls along every segment of block `b`, with
-    /// `reach` at `b`.
-    #[inline(always)]
-    pub fn block_falls(&self, b: usize, reach: &Reach) -> bool {
-        let cone = &self.cones[b];
-        // a_k − h_k = (x − c)·u_k − (v_{k+1} − c)·u_k ≥ x·ū − fall_bias − |x − c| spread.
-        let y = reach.x.coords.dot(&cone.mean_direction) - cone.fall_bias - reach.margin;
-        y > reach.radius * cone.spread
-    }
-
-    /// Whether the distance from `x` surely rises along every segment of block `b`, with
-    /// `reach` at `b`.
+    /// Whether the distance from `reach`'s point surely rises along every segment of
+    /// block `b`, with `reach` at `b`. (The walk back from a window's end usually stops at
+    /// its first block: there a walk over a slice of cones, as the falling one has, cost
+    /// more to set up than it saved.)
     #[inline(always)]
     pub fn block_rises(&self, b: usize, reach: &Reach) -> bool {
-        let cone = &self.cones[b];
-        // −a_k = (v_k − c)·u_k − (x − c)·u_k ≥ rise_bias − x·ū − |x − c| spread.
-        let z = cone.rise_bias - reach.x.coords.dot(&cone.mean_direction) - reach.margin;
-        z > reach.radius * cone.spread
+        self.cones[b].rises(reach)
+    }
+
+    /// `reach` carried from block `b` to `b + 1`.
+    #[inline(always)]
+    pub fn step_forward(&self, reach: &mut Reach, b: usize) {
+        reach.radius += self.cones[b].to_next;
+    }
+
+    /// `reach` carried from block `b` to `b − 1`.
+    #[inline(always)]
+    pub fn step_back(&self, reach: &mut Reach, b: usize) {
+        reach.radius += self.cones[b].from_previous;
     }
 }
 
 impl Cone {
+    /// Whether the distance from `reach`'s point surely falls along every segment, with
+    /// `reach` at this block.
+    #[inline(always)]
+    fn falls(&self, reach: &Reach) -> bool {
+        // a_k − h_k = (x − c)·u_k − (v_{k+1} − c)·u_k ≥ x·ū − fall_bias − |x − c| spread.
+        let y = reach.x.coords.dot(&self.mean_direction) - self.fall_bias - reach.margin;
+        y > reach.radius * self.spread
+    }
+
+    /// Whether the distance from `reach`'s point surely rises along every segment, with
+    /// `reach` at this block.
+    #[inline(always)]
+    fn rises(&self, reach: &Reach) -> bool {
+        // −a_k = (v_k − c)·u_k − (x − c)·u_k ≥ rise_bias − x·ū − |x − c| spread.
+        let z = self.rise_bias - reach.x.coords.dot(&self.mean_direction) - reach.margin;
+        z > reach.radius * self.spread
+    }
+
     /// The cone of the segments `range`, whose first vertex is `from_previous` from the
-    /// previous block's.
+    /// previous block's and `to_next` from the next block's.
     fn of_block(
         vertices: &[Point],
         directions: &[Vector],
-        range: std::ops::Range<usize>,
-        from_previous: f64,
+        range: Range<usize>,
+        (from_previous, to_next): (f64, f64),
     ) -> Self {
         let n = vertices.len();
         let origin = vertices[range.start];
@@ -163,11 +223,11 @@ impl Cone {
         }
         let along = origin.coords.dot(&mean_direction);
         Self {
-            origin,
             mean_direction,
             spread,
             fall_bias: along + greatest_end,
             rise_bias: along + least_start,
+            to_next,
             from_previous,
         }
     }
@@ -229,22 +289,29 @@ mod tests {
             let slope = |k: usize| (x - vertices[k]).dot(&directions[k]);
             let segments =
                 |b: usize| b * BLOCK_SEGMENTS..((b + 1) * BLOCK_SEGMENTS).min(directions.len());
-            let mut reach = blocks.reach(0, &x, margin);
-            for b in 0..count {
-                if blocks.block_falls(b, &reach) {
-                    falls += 1;
-                    for k in segments(b) {
-                        let falls_by = slope(k) - (vertices[k + 1] - vertices[k]).norm();
-                        assert!(
-                            falls_by > 0.0,
-                            "case {case}, block {b}, segment {k}: {falls_by}"
-                        );
+            // Forward from each block: every block passed over falls; the walk goes on
+            // past each block it stops at.
+            for first in 0..count {
+                let (mut b, mut reach) = (first, blocks.reach(first, &x, margin));
+                loop {
+                    let stop = blocks.first_not_falling(b..count, &reach);
+                    for c in b..stop.unwrap_or(count) {
+                        falls += 1;
+                        for k in segments(c) {
+                            let falls_by = slope(k) - (vertices[k + 1] - vertices[k]).norm();
+                            assert!(falls_by > 0.0, "case {case}, block {c}, segment {k}");
+                        }
+                    }
+                    match stop {
+                        Some(f) if f + 1 < count => {
+                            blocks.step_forward(&mut reach, f);
+                            b = f + 1;
+                        }
+                        _ => break,
                     }
                 }
-                if b + 1 < count {
-                    blocks.step(&mut reach, b);
-                }
             }
+            // Back from the last block: every block certified rises.
             let mut reach = blocks.reach(count - 1, &x, margin);
             for b in (0..count).rev() {
                 if blocks.block_rises(b, &reach) {
@@ -254,7 +321,7 @@ mod tests {
                     }
                 }
                 if b > 0 {
-                    blocks.step(&mut reach, b - 1);
+                    blocks.step_back(&mut reach, b);
                 }
             }
         }

@@ -301,26 +301,20 @@ impl Polyline {
         if start >= end {
             return None;
         }
-        let mut block = start / BLOCK_SEGMENTS;
+        let (mut block, last) = (start / BLOCK_SEGMENTS, (end - 1) / BLOCK_SEGMENTS);
         let mut reach = self.slopes.reach(block, x, margin);
-        let mut i = start;
         loop {
-            let block_end = ((block + 1) * BLOCK_SEGMENTS).min(end);
-            if !self.slopes.block_falls(block, &reach) {
-                *tested += block_end - i;
-                for k in i..block_end {
-                    let a = (x - self.vertices[k]).dot(&self.segment_direction[k]);
-                    if a - (self.cumulative_s[k + 1] - self.cumulative_s[k]) <= margin {
-                        return Some(k);
-                    }
-                }
+            let b = self.slopes.first_not_falling(block..last + 1, &reach)?;
+            let segments = (b * BLOCK_SEGMENTS).max(start)..((b + 1) * BLOCK_SEGMENTS).min(end);
+            *tested += segments.len();
+            if let Some(k) = self.first_not_falling_segment(x, segments, margin) {
+                return Some(k);
             }
-            if block_end == end {
+            if b == last {
                 return None;
             }
-            i = block_end;
-            self.slopes.step(&mut reach, block);
-            block += 1;
+            self.slopes.step_forward(&mut reach, b);
+            block = b + 1;
         }
     }
 
@@ -378,8 +372,31 @@ impl Polyline {
                 return None;
             }
             i = block_start;
+            self.slopes.step_back(&mut reach, block);
             block -= 1;
-            self.slopes.step(&mut reach, block);
         }
+    }
+
+    /// The first of `segments` along which the distance from `x` does not fall by more
+    /// than `margin`, tested one by one (over slices of the tables: no bounds check a
+    /// segment).
+    #[inline(always)]
+    fn first_not_falling_segment(
+        &self,
+        x: &Point,
+        segments: std::ops::Range<usize>,
+        margin: f64,
+    ) -> Option<usize> {
+        let start = segments.start;
+        let vertices = &self.vertices[segments.clone()];
+        let directions = &self.segment_direction[segments.clone()];
+        let arclength = &self.cumulative_s[start..segments.end + 1];
+        let lengths = arclength.windows(2).map(|s| s[1] - s[0]);
+        vertices
+            .iter()
+            .zip(directions)
+            .zip(lengths)
+            .position(|((v, u), h)| (x - v).dot(u) - h <= margin)
+            .map(|k| start + k)
     }
 }
