@@ -255,13 +255,13 @@ mod tests {
         }
     }
 
-    /// An open curve of `segments` segments, 0.2–1.5 m long, turning up to about 0.6 rad
-    /// a vertex, and its unit directions.
-    fn curve(rng: &mut Rng, segments: usize) -> (Vec<Point>, Vec<Vector>) {
+    /// An open curve of `segments` segments, 0.2–1.5 m long, turning up to about
+    /// `2 turn` rad a vertex, and its unit directions.
+    fn curve(rng: &mut Rng, segments: usize, turn: f64) -> (Vec<Point>, Vec<Vector>) {
         let mut vertices = vec![Point::from(rng.vector(1.0))];
         let mut heading = Vector::x();
         for _ in 0..segments {
-            heading = (heading + rng.vector(0.35)).normalize();
+            heading = (heading + rng.vector(turn)).normalize();
             let next = vertices[vertices.len() - 1] + heading * rng.uniform(0.2, 1.5);
             vertices.push(next);
         }
@@ -280,10 +280,12 @@ mod tests {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let (mut falls, mut rises) = (0, 0);
         for case in 0..3000 {
-            let (vertices, directions) = curve(&mut rng, 24 + case % 57);
+            let turn = [0.02, 0.1, 0.35][case % 3];
+            let (vertices, directions) = curve(&mut rng, 24 + case % 57, turn);
             let blocks = SlopeBlocks::new(&vertices, &directions);
             let near = vertices[(rng.uniform(0.0, 1.0) * vertices.len() as f64) as usize];
-            let x = near + rng.vector(4.0);
+            // Near the curve, and up to a few segments off it.
+            let x = near + rng.vector(if case % 2 == 0 { 0.3 } else { 3.0 });
             let margin = blocks.margin(&x);
             let count = blocks.cones.len();
             let slope = |k: usize| (x - vertices[k]).dot(&directions[k]);
