@@ -39,12 +39,17 @@ impl Polyline {
         hi: f64,
     ) -> (f64, Point) {
         let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
-        let t_min = (lo - s0).max(0.0);
-        let t_max = (hi - s0).min(len);
         let a = self.vertices[i];
-        let t = (x - a)
-            .dot(&self.segment_direction[i])
-            .clamp(t_min, t_max.max(t_min));
+        let along = (x - a).dot(&self.segment_direction[i]);
+        // A segment inside the range is clamped to its own ends, the bounds the general
+        // clamp below computes there (`0` and `len`, bit for bit), without the range's.
+        let t = if lo <= s0 && hi - s0 >= len {
+            along.clamp(0.0, len)
+        } else {
+            let t_min = (lo - s0).max(0.0);
+            let t_max = (hi - s0).min(len);
+            along.clamp(t_min, t_max.max(t_min))
+        };
         (s0 + t, a + self.segment_direction[i] * t)
     }
     /// The nearest point with `s` in `[s_lo, s_hi]` by projecting onto every segment of the
