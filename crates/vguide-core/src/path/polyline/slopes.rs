@@ -362,10 +362,14 @@ impl Polyline {
             let block_start = (block * BLOCK_SEGMENTS).max(start);
             if !self.slopes.block_rises(block, &reach) {
                 *tested += i - block_start;
-                for j in (block_start..i).rev() {
-                    if (x - self.vertices[j]).dot(&self.segment_direction[j]) >= -margin {
-                        return Some(j);
-                    }
+                let vertices = &self.vertices[block_start..i];
+                let directions = &self.segment_direction[block_start..i];
+                let last = vertices
+                    .iter()
+                    .zip(directions)
+                    .rposition(|(v, u)| (x - v).dot(u) >= -margin);
+                if let Some(j) = last {
+                    return Some(block_start + j);
                 }
             }
             if block_start == start {
