@@ -34,7 +34,10 @@ impl Polyline {
     /// that segment, unwrapped, and which ends the segment bound set.
     pub(super) fn window_bounds(&self, s: f64, half_width_m: f64, guess: usize) -> WindowBounds {
         let m = self.segment_count() as isize;
-        let lap = if self.closed {
+        // A tracked `s` is wrapped into the first lap, where `floor(s / L)` is 0 (a
+        // quotient below 1 never rounds up to it): no division.
+        let in_first_lap = (0.0..self.length()).contains(&s);
+        let lap = if self.closed && !in_first_lap {
             (s / self.length()).floor()
         } else {
             0.0
