@@ -4,7 +4,7 @@
 use crate::error::CoreResult;
 use crate::field::{FieldSample, GuidanceField};
 use crate::fixture::{Coupling, Fixture};
-use crate::limits::{Fault, ForceLimit, all_finite};
+use crate::limits::{Fault, ForceLimit, all_finite, all_finite_each};
 use crate::path::{Point, Vector};
 use crate::pause::PauseClock;
 use crate::tank::{EnergyTank, StepWork};
@@ -320,21 +320,12 @@ impl Controller {
         if self.fault.is_some() {
             return self.latch(self.fault.unwrap_or(Fault::InvalidPeriod), master);
         }
-        if !all_finite(&master.position.coords) {
-            return self.latch(
-                Fault::NonFiniteInput {
-                    quantity: "master position",
-                },
-                master,
-            );
-        }
-        if !all_finite(&master.velocity) {
-            return self.latch(
-                Fault::NonFiniteInput {
-                    quantity: "master velocity",
-                },
-                master,
-            );
+        if !all_finite_each([&master.position.coords, &master.velocity]) {
+            let quantity = match all_finite(&master.position.coords) {
+                true => "master velocity",
+                false => "master position",
+            };
+            return self.latch(Fault::NonFiniteInput { quantity }, master);
         }
         if !dt_s.is_finite() {
             return self.latch(Fault::NonFiniteInput { quantity: "period" }, master);
@@ -368,16 +359,12 @@ impl Controller {
                 self.proxy_step(master, &x_p, &field, dt_s, external)
             };
 
-        if !all_finite(&raw_force) {
-            return self.latch(Fault::NonFiniteOutput { quantity: "force" }, master);
-        }
-        if !all_finite(&proxy_position.coords) || !all_finite(&proxy_velocity) {
-            return self.latch(
-                Fault::NonFiniteOutput {
-                    quantity: "proxy state",
-                },
-                master,
-            );
+        if !all_finite_each([&raw_force, &proxy_position.coords, &proxy_velocity]) {
+            let quantity = match all_finite(&raw_force) {
+                true => "proxy state",
+                false => "force",
+            };
+            return self.latch(Fault::NonFiniteOutput { quantity }, master);
         }
         self.proxy = Some((proxy_position, proxy_velocity));
         if let Some(tank) = self.tank.as_mut() {

@@ -68,7 +68,16 @@ pub enum Fault {
 /// infinite or NaN one, and a sum with a NaN in it is NaN, so one comparison answers for all
 /// three: no branch per coordinate (checks that run several times a servo tick).
 pub(crate) fn all_finite(v: &Vector) -> bool {
-    v.x * 0.0 + v.y * 0.0 + v.z * 0.0 == 0.0
+    all_finite_each([v])
+}
+
+/// True when every coordinate of every vector is finite, by one comparison for them all
+/// (as [`all_finite`]).
+pub(crate) fn all_finite_each<const N: usize>(vs: [&Vector; N]) -> bool {
+    vs.iter()
+        .map(|v| v.x * 0.0 + v.y * 0.0 + v.z * 0.0)
+        .sum::<f64>()
+        == 0.0
 }
 
 #[cfg(test)]

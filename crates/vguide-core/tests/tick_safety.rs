@@ -282,3 +282,30 @@ fn placing_the_proxy_refuses_non_finite_states_and_keeps_the_last_good_one() {
     assert!(out.fault.is_none());
     assert!(out.force.norm() < 1e-12, "{}", out.force.norm());
 }
+
+/// A finite master so far out that the coupling force overflows: the tick latches
+/// `NonFiniteOutput { force }` and commands zero, on that tick and after it.
+#[test]
+fn an_overflowing_force_gives_zero_force_and_latches() {
+    let mut c = builder(false, vguide_testkit::passive_with_speed_guidance(), 3.0).build();
+    assert!(c.place_proxy(Point::origin(), Vector::zeros()).is_ok());
+    let far = MasterSample {
+        position: Point::new(1e307, 0.0, 0.0),
+        velocity: Vector::zeros(),
+    };
+    let out = c.tick(&far, 1e-3);
+    assert_eq!(out.force, Vector::zeros());
+    assert_eq!(
+        out.fault,
+        Some(Fault::NonFiniteOutput { quantity: "force" })
+    );
+    let near = MasterSample {
+        position: Point::new(0.05, 0.001, 0.0),
+        velocity: Vector::zeros(),
+    };
+    assert_eq!(c.tick(&near, 1e-3).force, Vector::zeros());
+    assert_eq!(
+        c.fault(),
+        Some(Fault::NonFiniteOutput { quantity: "force" })
+    );
+}
