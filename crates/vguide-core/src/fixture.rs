@@ -215,26 +215,27 @@ impl Fixture {
         last_proxy_speed: f64,
     ) -> Option<ProxyLaw> {
         let (k_s, b) = (coupling.admittance, coupling.damping);
-        let free = coupling.free_admittance();
+        // Computed where an arm uses it: not by the passive fixture's.
+        let free = || coupling.free_admittance();
         match self {
             Fixture::None | Fixture::Impedance(_) => None,
             Fixture::Free => Some(ProxyLaw {
-                parallel_gain: free,
-                perpendicular_gain: free,
+                parallel_gain: free(),
+                perpendicular_gain: free(),
                 parallel_bias: 0.0,
             }),
             Fixture::Active(p) if p.speed_guidance => {
                 let den = 1.0 + k_s * (b + p.k_pf);
                 Some(ProxyLaw {
                     parallel_gain: k_s / den,
-                    perpendicular_gain: free,
+                    perpendicular_gain: free(),
                     parallel_bias: k_s * p.k_pf * sample.desired_speed / den,
                 })
             }
             Fixture::Active(p) => Some(ProxyLaw {
-                parallel_gain: free,
-                perpendicular_gain: free,
-                parallel_bias: free * p.f_push * sample.push_factor,
+                parallel_gain: free(),
+                perpendicular_gain: free(),
+                parallel_bias: free() * p.f_push * sample.push_factor,
             }),
             Fixture::Passive(p) => {
                 let k_delta = p.speed_gain(sample.desired_speed, last_proxy_speed);
