@@ -21,6 +21,25 @@ use super::{Curve, Point, Polyline, Projection};
 /// relative to `d² + extent²`: far above the rounding of either squared distance.
 pub(super) const TIE_MARGIN: f64 = 4e-15;
 
+/// What the search by slopes found: the nearest point, how many window positions the
+/// distance falls along at the start and the first it rises from to the end, and the
+/// segments it projected onto and tested one by one.
+struct SlopeAnswer {
+    best: Best,
+    falling: usize,
+    rising: usize,
+    projected: usize,
+    tested: usize,
+}
+
+impl SlopeAnswer {
+    /// The answer as the window's projection.
+    fn projection(&self, polyline: &Polyline, range: (f64, f64)) -> Projection {
+        let best = &self.best;
+        polyline.projection_in_range(best.s, best.point, best.d2, range, best.segment)
+    }
+}
+
 /// A window's segments in order: position `q` is segment `first + q`, wrapped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct WindowSegments {
@@ -58,15 +77,8 @@ impl Polyline {
     pub fn slopes_projections(&self, x: &Point, s_lo: f64, s_hi: f64) -> Option<(usize, usize)> {
         let range = self.clip_range(s_lo, s_hi);
         let window = self.window_segments(range, (0, 0))?;
-        let mut tested = 0;
-        let margin = self.slopes.margin(x);
-        let falling = self.falling_prefix(x, &window, margin, &mut tested);
-        let rising = self.rising_suffix(x, &window, (falling, margin), &mut tested);
-        self.nearest_between_slopes(x, (range.0, range.1), window)?;
-        Some((
-            (rising + 1).min(window.count) - falling.saturating_sub(1),
-            tested,
-        ))
+        let answer = self.nearest_by_slope_tests(x, (range.0, range.1), &window)?;
+        Some((answer.projected, answer.tested))
     }
 
     /// [`Polyline::nearest_in_range_by_slopes`], the segments at the range's start and end
@@ -183,9 +195,9 @@ impl Polyline {
             if let Some(p) = self.nearest_from_memo(x, (lo, hi), segments, memo) {
                 return Some(p);
             }
-            let (best, slopes) = self.nearest_by_slope_tests(x, (lo, hi), &window)?;
-            *memo = self.memo_from_slopes(x, segments, slopes);
-            Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
+            let answer = self.nearest_by_slope_tests(x, (lo, hi), &window)?;
+            *memo = self.memo_from_slopes(x, segments, (answer.falling, answer.rising));
+            Some(answer.projection(self, (lo, hi)))
         });
         decided.unwrap_or_else(|| {
             memo.forget();
@@ -203,25 +215,53 @@ impl Polyline {
         (lo, hi): (f64, f64),
         window: WindowSegments,
     ) -> Option<Projection> {
-        let (best, _) = self.nearest_by_slope_tests(x, (lo, hi), &window)?;
-        Some(self.projection_in_range(best.s, best.point, best.d2, (lo, hi), best.segment))
+        let answer = self.nearest_by_slope_tests(x, (lo, hi), &window)?;
+        Some(answer.projection(self, (lo, hi)))
     }
 
-    /// [`Polyline::nearest_between_slopes`]'s nearest point, with the count of window
-    /// positions the distance falls along at the start and the first it rises from to the
-    /// end.
+    /// [`Polyline::nearest_between_slopes`]'s nearest point, with what decided it.
     fn nearest_by_slope_tests(
         &self,
         x: &Point,
         (lo, hi): (f64, f64),
         window: &WindowSegments,
-    ) -> Option<(Best, (usize, usize))> {
+    ) -> Option<SlopeAnswer> {
         let mut tested = 0;
         let margin = self.slopes.margin(x);
         let falling = self.falling_prefix(x, window, margin, &mut tested);
         let rising = self.rising_suffix(x, window, (falling, margin), &mut tested);
-        let first = falling.saturating_sub(1);
-        let end = (rising + 1).min(window.count);
+        // The stretch neither walk passed over; where a vertex bounding it is not clearly
+        // farther than its nearest point (the nearest point is at that vertex, or about as
+        // near), one more segment either side, which the scan would answer on in a tie.
+        let stretch = (falling, rising);
+        let widened = (falling.saturating_sub(1), (rising + 1).min(window.count));
+        let (best, projected) = match self.nearest_on_stretch(x, (lo, hi), window, stretch) {
+            Some(best) => (best, rising - falling),
+            None => (
+                self.nearest_on_stretch(x, (lo, hi), window, widened)?,
+                (rising - falling) + (widened.1 - widened.0),
+            ),
+        };
+        Some(SlopeAnswer {
+            best,
+            falling,
+            rising,
+            projected,
+            tested,
+        })
+    }
+
+    /// The nearest point of window positions `[first, end)`, when the vertices bounding
+    /// them (where the window goes on beyond them) are farther than it by more than
+    /// rounding: then every segment the walks passed over, along which the distance falls
+    /// to the first or rises from the last, is farther too.
+    fn nearest_on_stretch(
+        &self,
+        x: &Point,
+        (lo, hi): (f64, f64),
+        window: &WindowSegments,
+        (first, end): (usize, usize),
+    ) -> Option<Best> {
         let mut best = Best {
             d2: f64::INFINITY,
             order: first,
@@ -251,7 +291,7 @@ impl Polyline {
         if (first > 0 && !farther(first)) || (end < window.count && !farther(end)) {
             return None;
         }
-        Some((best, (falling, rising)))
+        Some(best)
     }
 
     /// The window's positions as at most two runs of plain segment indices `[start,
