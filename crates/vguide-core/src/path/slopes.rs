@@ -51,7 +51,7 @@ struct Cone {
 /// a separate per-segment table made the tick slower for all its fewer instructions.
 #[derive(Debug, Clone)]
 pub struct SlopeBlocks {
-    /// Eight words a block: one cache line.
+    /// Eight words a block, the size of a cache line.
     cones: Vec<Cone>,
     /// The cones of groups of [`GROUP_BLOCKS`] blocks, each from its first block's origin.
     groups: Vec<Cone>,
