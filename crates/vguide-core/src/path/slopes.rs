@@ -40,8 +40,6 @@ struct Cone {
     fall_bias: f64,
     /// `c·ū + min (v_k − c)·u_k` over the block's segments, m.
     rise_bias: f64,
-    /// `|c' − c|`, `c'` the next block's origin (0 for the last block), m.
-    to_next: f64,
     /// `|c − c'|`, `c'` the previous block's origin (0 for the first block), m.
     from_previous: f64,
 }
@@ -51,7 +49,6 @@ struct Cone {
 /// a separate per-segment table made the tick slower for all its fewer instructions.
 #[derive(Debug, Clone)]
 pub struct SlopeBlocks {
-    /// Eight words a block, the size of a cache line.
     cones: Vec<Cone>,
     /// The cones of groups of [`GROUP_BLOCKS`] blocks, each from its first block's origin.
     groups: Vec<Cone>,
@@ -81,15 +78,13 @@ impl SlopeBlocks {
         let segments = directions.len();
         let blocks = segments.div_ceil(BLOCK_SEGMENTS);
         // The chord from block `b`'s origin to the next's.
-        let chord = |b: usize| match b + 1 < blocks {
-            true => (vertices[(b + 1) * BLOCK_SEGMENTS] - vertices[b * BLOCK_SEGMENTS]).norm(),
-            false => 0.0,
-        };
+        let chord =
+            |b: usize| (vertices[(b + 1) * BLOCK_SEGMENTS] - vertices[b * BLOCK_SEGMENTS]).norm();
         let cones: Vec<Cone> = (0..blocks)
             .map(|b| {
                 let range = b * BLOCK_SEGMENTS..((b + 1) * BLOCK_SEGMENTS).min(segments);
                 let from_previous = if b > 0 { chord(b - 1) } else { 0.0 };
-                Cone::of_block(vertices, directions, range, (from_previous, chord(b)))
+                Cone::of_block(vertices, directions, range, from_previous)
             })
             .collect();
         let extent_squared = vertices
@@ -100,7 +95,7 @@ impl SlopeBlocks {
         let groups = (0..segments.div_ceil(group_segments))
             .map(|g| {
                 let range = g * group_segments..((g + 1) * group_segments).min(segments);
-                Cone::of_block(vertices, directions, range, (0.0, 0.0))
+                Cone::of_block(vertices, directions, range, 0.0)
             })
             .collect();
         let origins = (0..blocks).map(|b| vertices[b * BLOCK_SEGMENTS]).collect();
@@ -110,6 +105,11 @@ impl SlopeBlocks {
             origins,
             extent_squared,
         }
+    }
+
+    /// `max |v|²` over the vertices, m²: the scale of the rounding in a squared distance.
+    pub fn extent_squared(&self) -> f64 {
+        self.extent_squared
     }
 
     /// The margin a slope must clear at `x`, m: `6 ε_s (1 + |x|² + max |v|²)` with `ε_s`
@@ -165,7 +165,7 @@ impl SlopeBlocks {
     /// `reach` carried from block `b` to `b + 1`.
     #[inline(always)]
     pub fn step_forward(&self, reach: &mut Reach, b: usize) {
-        reach.radius += self.cones[b].to_next;
+        reach.radius += self.cones[b + 1].from_previous;
     }
 
     /// `reach` carried from block `b` to `b − 1`.
@@ -195,12 +195,12 @@ impl Cone {
     }
 
     /// The cone of the segments `range`, whose first vertex is `from_previous` from the
-    /// previous block's and `to_next` from the next block's.
+    /// previous block's.
     fn of_block(
         vertices: &[Point],
         directions: &[Vector],
         range: Range<usize>,
-        (from_previous, to_next): (f64, f64),
+        from_previous: f64,
     ) -> Self {
         let n = vertices.len();
         let origin = vertices[range.start];
@@ -227,7 +227,6 @@ impl Cone {
             spread,
             fall_bias: along + greatest_end,
             rise_bias: along + least_start,
-            to_next,
             from_previous,
         }
     }

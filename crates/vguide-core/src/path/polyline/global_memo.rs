@@ -53,7 +53,7 @@ impl Polyline {
             }
         }
         let p = self.nearest(x);
-        let margin_m = BOUND_MARGIN * (1.0 + x.coords.norm() + self.extent_squared.sqrt());
+        let margin_m = BOUND_MARGIN * (1.0 + x.coords.norm() + self.slopes.extent_squared().sqrt());
         *memo = GlobalMemo {
             polyline: self.id,
             x: *x,

@@ -150,7 +150,7 @@ impl Polyline {
                 }
             }
         }
-        let clear = best.d2 + TIE_MARGIN * (best.d2 + self.extent_squared);
+        let clear = best.d2 + TIE_MARGIN * (best.d2 + self.slopes.extent_squared());
         let farther = |k: usize| (x - self.vertices[k]).norm_squared() > clear;
         if (falls && !farther(fb)) || (rises && !farther(ra)) {
             return None;

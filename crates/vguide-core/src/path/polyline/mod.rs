@@ -72,9 +72,6 @@ pub struct Polyline {
     blocks: Blocks,
     /// The same blocks with the cones of their directions, for the search by slopes.
     slopes: SlopeBlocks,
-    /// The largest squared distance of a vertex from the origin, m²: the scale of the
-    /// rounding in a squared distance.
-    extent_squared: f64,
     /// Which windowed search `nearest_in_range` runs.
     search: WindowSearch,
     /// The segment the last arclength lookup landed in. Servo-rate queries move a little
@@ -97,7 +94,6 @@ impl Clone for Polyline {
             index: self.index.clone(),
             blocks: self.blocks.clone(),
             slopes: self.slopes.clone(),
-            extent_squared: self.extent_squared,
             search: self.search,
             segment_hint: AtomicUsize::new(self.segment_hint.load(Ordering::Relaxed)),
             id: self.id,
@@ -201,10 +197,6 @@ impl Polyline {
         let index = Box::new(ParryPolyline::new(parry_vertices, Some(indices)));
         let blocks = Blocks::new(&vertices, segments);
         let slopes = SlopeBlocks::new(&vertices, &segment_direction);
-        let extent_squared = vertices
-            .iter()
-            .map(|v| v.coords.norm_squared())
-            .fold(0.0, f64::max);
         Ok(Self {
             vertices,
             closed,
@@ -214,7 +206,6 @@ impl Polyline {
             index,
             blocks,
             slopes,
-            extent_squared,
             search: WindowSearch::Slopes,
             segment_hint: AtomicUsize::new(0),
             id: memo::next_polyline_id(),

@@ -283,7 +283,7 @@ impl Polyline {
                 };
             }
         }
-        let clear = best.d2 + TIE_MARGIN * (best.d2 + self.extent_squared);
+        let clear = best.d2 + TIE_MARGIN * (best.d2 + self.slopes.extent_squared());
         let farther = |q: usize| {
             let (i, _) = self.window_segment(window, q);
             (x - self.vertices[i]).norm_squared() > clear
