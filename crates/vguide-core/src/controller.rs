@@ -5,7 +5,7 @@ use crate::error::CoreResult;
 use crate::field::{FieldSample, GuidanceField};
 use crate::fixture::{Coupling, Fixture};
 use crate::limits::{Fault, ForceLimit, all_finite, all_finite_each};
-use crate::path::{Point, Vector};
+use crate::path::{Curve, Path, Point, Vector};
 use crate::pause::PauseClock;
 use crate::tank::{EnergyTank, StepWork};
 use crate::tracking::{Tracker, TrackerStep, TrackingConfig};
@@ -339,18 +339,14 @@ impl Controller {
             FieldAt::Proxy if self.fixture.uses_proxy() => x_p,
             FieldAt::Proxy => master.position,
         };
-        let projection = self.tracker.update(self.field.path(), &x_field);
-        let mut field = self.field.evaluate(&x_field, &projection);
-        let path = self.field.path();
-        let pause_factor = self.pause_clock.update(
-            self.field.pauses(),
-            field.s,
+        let guide = self.field.path();
+        let field = crate::path::dispatch!(guide, shape => sense(
+            shape,
+            &self.field,
+            (&mut self.tracker, &mut self.pause_clock),
+            &x_field,
             dt_s,
-            crate::path::Curve::length(path),
-            crate::path::Curve::is_closed(path),
-        );
-        field.desired_speed *= pause_factor;
-        field.push_factor *= pause_factor;
+        ));
 
         let (raw_force, proxy_position, proxy_velocity, work_j) =
             if let Some(force) = self.fixture.direct_force(&field, &master.velocity) {
@@ -384,6 +380,31 @@ impl Controller {
             tank_j: self.tank_level(),
         }
     }
+}
+
+/// The tick's sensing on the field's path, handed in as the shape it holds: the tracker's
+/// projection of `x`, the field there, and the demonstrated pauses' factor on its speed
+/// and push. The shape is resolved once a tick, so that each call on the path inlines
+/// for it rather than matching on [`Path`] again.
+fn sense<C: Curve>(
+    path: &C,
+    field: &GuidanceField,
+    (tracker, pause_clock): (&mut Tracker, &mut PauseClock),
+    x: &Point,
+    dt_s: f64,
+) -> FieldSample {
+    let projection = tracker.update(path, x);
+    let mut sample = field.evaluate_on(path, x, &projection);
+    let pause_factor = pause_clock.update(
+        field.pauses(),
+        sample.s,
+        dt_s,
+        path.length(),
+        path.is_closed(),
+    );
+    sample.desired_speed *= pause_factor;
+    sample.push_factor *= pause_factor;
+    sample
 }
 
 /// The first-order low-pass on the proxy speed, its gain kept for the last period (the

@@ -118,10 +118,16 @@ impl GuidanceField {
 
     /// The factor that scales desired speed and pushes near the end of an open path.
     pub fn end_factor(&self, s: f64) -> f64 {
-        if self.path.is_closed() {
+        self.end_factor_on(&self.path, s)
+    }
+
+    /// [`GuidanceField::end_factor`] with the field's own path given as its shape (see
+    /// [`GuidanceField::evaluate_on`]).
+    fn end_factor_on<C: Curve + ?Sized>(&self, path: &C, s: f64) -> f64 {
+        if path.is_closed() {
             return 1.0;
         }
-        let remaining = self.path.length() - s;
+        let remaining = path.length() - s;
         if self.end_ramp_m > 0.0 {
             (remaining / self.end_ramp_m).clamp(0.0, 1.0)
         } else if remaining > 0.0 {
@@ -133,8 +139,20 @@ impl GuidanceField {
 
     /// Evaluates the field at tool point `x`, given its (tracked) projection.
     pub fn evaluate(&self, x: &Point, projection: &Projection) -> FieldSample {
+        self.evaluate_on(&self.path, x, projection)
+    }
+
+    /// [`GuidanceField::evaluate`] with the field's own path handed in as the shape it
+    /// holds (`path` must be that shape, [`Path`]'s variant resolved): the servo tick
+    /// resolves it once, so that the calls on the path inline for that shape.
+    pub(crate) fn evaluate_on<C: Curve + ?Sized>(
+        &self,
+        path: &C,
+        x: &Point,
+        projection: &Projection,
+    ) -> FieldSample {
         let s = projection.s;
-        let tangent = self.path.tangent_at(projection);
+        let tangent = path.tangent_at(projection);
         let correction = projection.point - x;
         // Only the correction's part across the tangent steers. Inside a smooth path the
         // correction is already across it; past the end of an open path (or near a
@@ -143,8 +161,8 @@ impl GuidanceField {
         let steering = correction - tangent.as_ref() * correction.dot(&tangent);
         let raw = tangent.as_ref() + steering * self.correction_gain_per_m;
         let norm = raw.norm();
-        let beyond_end = !self.path.is_closed()
-            && s >= self.path.length()
+        let beyond_end = !path.is_closed()
+            && s >= path.length()
             && correction.dot(&tangent) < 0.0
             && correction.norm() >= MIN_DIRECTION_NORM;
         let direction = if beyond_end {
@@ -157,7 +175,7 @@ impl GuidanceField {
             // One division, not one per coordinate.
             Unit::new_unchecked(raw * (1.0 / norm))
         };
-        let push_factor = self.end_factor(s);
+        let push_factor = self.end_factor_on(path, s);
         FieldSample {
             s,
             nearest: projection.point,

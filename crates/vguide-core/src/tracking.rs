@@ -2,7 +2,7 @@
 //! answer, so that a self-crossing path is followed branch by branch.
 
 use crate::error::{CoreResult, positive};
-use crate::path::{Curve, GlobalMemo, Locator, Path, Point, Projection, WindowMemo};
+use crate::path::{Curve, GlobalMemo, Locator, Point, Projection, WindowMemo};
 
 /// How the tracked nearest point searches, when it holds still, and when it gives up on
 /// the window.
@@ -160,8 +160,10 @@ impl Tracker {
     }
 
     /// Advances `s*` for the tool point `x` and returns the projection (with `s` wrapped
-    /// into the path's range).
-    pub fn update(&mut self, path: &Path, x: &Point) -> Projection {
+    /// into the path's range). `path` is a [`crate::path::Path`] or the shape one holds
+    /// (the servo tick passes the shape, so that the calls on it inline); a tracker must
+    /// be given the same path every update.
+    pub fn update<C: Curve + ?Sized>(&mut self, path: &C, x: &Point) -> Projection {
         let mut p = match self.s {
             None => path.nearest(x),
             Some(s_prev) => self.track(path, x, s_prev),
@@ -172,7 +174,7 @@ impl Tracker {
         p
     }
 
-    fn track(&mut self, path: &Path, x: &Point, s_prev: f64) -> Projection {
+    fn track<C: Curve + ?Sized>(&mut self, path: &C, x: &Point, s_prev: f64) -> Projection {
         let mut centre = s_prev;
         let mut p = Projection {
             s: s_prev,

@@ -191,6 +191,9 @@ macro_rules! dispatch {
         }
     };
 }
+/// `dispatch!(path, shape => expr)`: `expr` with `shape` bound to the shape a [`Path`]
+/// holds, compiled once for each.
+pub(crate) use dispatch;
 
 impl Curve for Path {
     fn length(&self) -> f64 {
