@@ -3,7 +3,7 @@
 //! The mathematics of velocity-guiding virtual fixtures in a pseudo-admittance framework
 //! (Pezzementi, Okamura, Hager, ICRA 2007), as written out in docs/method.md:
 //!
-//! path + speed profile → [guidance field](field) → [fixture](fixture) → proxy
+//! path + speed profile → [guidance field](field) → [fixture] → proxy
 //! ([controller]) → device force ([limits]).
 //!
 //! No I/O, no threads, no allocation per tick. SI units throughout: m, s, N, kg.

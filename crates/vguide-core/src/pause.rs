@@ -1,4 +1,4 @@
-//! Pause-aware guidance **[ext]**: a demonstrated pause holds the desired speed at zero for
+//! Pause-aware guidance **\[ext\]**: a demonstrated pause holds the desired speed at zero for
 //! its dwell when the tracked point reaches it, then guidance resumes.
 //!
 //! The rule, per tick, from the tracked `s*`:

@@ -170,7 +170,7 @@ impl Curve for Circle {
         window_from_global(self, x, s_lo, s_hi)
     }
     /// From the last projection's angle, when `near` holds it at `s`: the turn to the new
-    /// point's direction, without `atan2` ([`Circle::turned_from`]). Otherwise, and for
+    /// point's direction, without `atan2` (`Circle::turned_from`). Otherwise, and for
     /// turns too large for that, the range search.
     fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
         if let Locator::Angle { s: at, cos, sin } = near {
