@@ -11,7 +11,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::slopes::TIE_MARGIN;
-use super::window::Best;
+use super::window::{Best, project_on};
 use super::{Point, Polyline, Projection};
 
 /// Segments beyond the stretch the slopes decided, on either side, that a memo leaves
@@ -135,17 +135,21 @@ impl Polyline {
             point: Point::origin(),
             segment: first,
         };
-        for (a, b) in uncovered {
-            for i in a..b {
-                let (s, point) = self.project_on_segment(x, i, self.cumulative_s[i], lo, hi);
+        for (a, b) in uncovered.into_iter().filter(|(a, b)| a < b) {
+            // Each run's vertices, directions and arclengths sliced once (no bounds check a
+            // segment).
+            let starts = &self.cumulative_s[a..=b];
+            let segments = self.vertices[a..b].iter().zip(&self.segment_direction[a..b]);
+            for (k, (segment, c)) in segments.zip(starts.windows(2)).enumerate() {
+                let (s, point) = project_on(x, segment, (c[0], c[1] - c[0]), (lo, hi));
                 let d2 = (x - point).norm_squared();
                 if d2 < best.d2 {
                     best = Best {
                         d2,
-                        order: i - first,
+                        order: a + k - first,
                         s,
                         point,
-                        segment: i,
+                        segment: a + k,
                     };
                 }
             }

@@ -7,10 +7,32 @@ use std::sync::atomic::Ordering;
 use arrayvec::ArrayVec;
 
 use super::super::blocks::{BLOCK_SEGMENTS, MAX_RUNS, Run, may_hold};
-use super::{Curve, Locator, Point, Polyline, Projection};
+use super::{Curve, Locator, Point, Polyline, Projection, Vector};
 
 /// The runs of one windowed search, on the stack and never initialised beyond those used.
 type Runs = ArrayVec<Run, MAX_RUNS>;
+
+/// Nearest point to `x` on the segment from `a` along unit `u`, of length `len` and
+/// unwrapped start `s0`, restricted to `[lo, hi]`: its arclength and the point.
+#[inline(always)]
+pub(super) fn project_on(
+    x: &Point,
+    (a, u): (&Point, &Vector),
+    (s0, len): (f64, f64),
+    (lo, hi): (f64, f64),
+) -> (f64, Point) {
+    let along = (x - a).dot(u);
+    // A segment inside the range is clamped to its own ends, the bounds the general clamp
+    // below computes there (`0` and `len`, bit for bit), without the range's.
+    let t = if lo <= s0 && hi - s0 >= len {
+        along.clamp(0.0, len)
+    } else {
+        let t_min = (lo - s0).max(0.0);
+        let t_max = (hi - s0).min(len);
+        along.clamp(t_min, t_max.max(t_min))
+    };
+    (s0 + t, a + u * t)
+}
 
 /// The nearest point found so far in a windowed search.
 pub(super) struct Best {
@@ -39,18 +61,8 @@ impl Polyline {
         hi: f64,
     ) -> (f64, Point) {
         let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
-        let a = self.vertices[i];
-        let along = (x - a).dot(&self.segment_direction[i]);
-        // A segment inside the range is clamped to its own ends, the bounds the general
-        // clamp below computes there (`0` and `len`, bit for bit), without the range's.
-        let t = if lo <= s0 && hi - s0 >= len {
-            along.clamp(0.0, len)
-        } else {
-            let t_min = (lo - s0).max(0.0);
-            let t_max = (hi - s0).min(len);
-            along.clamp(t_min, t_max.max(t_min))
-        };
-        (s0 + t, a + self.segment_direction[i] * t)
+        let segment = (&self.vertices[i], &self.segment_direction[i]);
+        project_on(x, segment, (s0, len), (lo, hi))
     }
     /// The nearest point with `s` in `[s_lo, s_hi]` by projecting onto every segment of the
     /// range in turn: the reference the block search is tested and benchmarked against
