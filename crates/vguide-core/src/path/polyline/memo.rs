@@ -139,7 +139,9 @@ impl Polyline {
             // Each run's vertices, directions and arclengths sliced once (no bounds check a
             // segment).
             let starts = &self.cumulative_s[a..=b];
-            let segments = self.vertices[a..b].iter().zip(&self.segment_direction[a..b]);
+            let segments = self.vertices[a..b]
+                .iter()
+                .zip(&self.segment_direction[a..b]);
             for (k, (segment, c)) in segments.zip(starts.windows(2)).enumerate() {
                 let (s, point) = project_on(x, segment, (c[0], c[1] - c[0]), (lo, hi));
                 let d2 = (x - point).norm_squared();
