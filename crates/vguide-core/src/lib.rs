@@ -18,6 +18,7 @@ pub mod limits;
 mod lookup;
 pub mod path;
 pub mod pause;
+mod prefetch;
 pub mod range;
 pub mod registration;
 pub mod speed;

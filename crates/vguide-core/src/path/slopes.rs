@@ -120,6 +120,16 @@ impl SlopeBlocks {
         6.0 * SLOPE_MARGIN_M * (1.0 + x.coords.norm_squared() + self.extent_squared)
     }
 
+    /// Asks for the cones, origins and groups of the blocks a window's walks test, from
+    /// block `first` on, to be brought into cache.
+    #[inline(always)]
+    pub fn prefetch(&self, first: usize) {
+        use crate::prefetch::prefetch_lines;
+        prefetch_lines::<9, _>(&self.cones, first);
+        prefetch_lines::<4, _>(&self.origins, first);
+        prefetch_lines::<3, _>(&self.groups, first / GROUP_BLOCKS);
+    }
+
     /// A walk's reach from block `b`, at `x` with `margin` ([`SlopeBlocks::margin`]).
     #[inline(always)]
     pub fn reach(&self, b: usize, x: &Point, margin: f64) -> Reach {

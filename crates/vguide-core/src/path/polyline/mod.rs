@@ -5,7 +5,7 @@ use parry3d_f64::math::Vector as ParryVector;
 use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::{Polyline as ParryPolyline, SegmentPointLocation};
 
-use super::blocks::Blocks;
+use super::blocks::{BLOCK_SEGMENTS, Blocks};
 use super::slopes::SlopeBlocks;
 use super::{Curve, Locator, Point, Projection, Vector};
 
@@ -329,6 +329,34 @@ impl Polyline {
     }
 }
 
+/// The fewest segments a polyline has for a tracked search to prefetch the next tick's
+/// data: a smaller one's tables (about 150 bytes a segment with its blocks) stay in a
+/// core's cache from tick to tick.
+const PREFETCH_MIN_SEGMENTS: usize = 2048;
+
+impl Polyline {
+    /// Asks for what the next tick's tracked search will read to be brought into cache,
+    /// now that this one found its answer on segment `now` after the last one's on
+    /// `before`: the segments about `now + (now − before)` (the tests one by one, the
+    /// tangent's interpolation), the arclengths at that window's ends, and its blocks'
+    /// cones. A guide too large for the cache streams through it as the hand moves, and
+    /// each tick would otherwise wait on a dozen or more lines from memory. Only hints:
+    /// they change no answer.
+    fn prefetch_next(&self, now: usize, before: usize) {
+        use crate::prefetch::prefetch_lines;
+        let next = (2 * now).wrapping_sub(before);
+        let w = MAX_WINDOW_SEGMENTS;
+        let near = next.wrapping_sub(4);
+        prefetch_lines::<4, _>(&self.vertices, near);
+        prefetch_lines::<4, _>(&self.segment_direction, near);
+        prefetch_lines::<2, _>(&self.cumulative_s, near);
+        prefetch_lines::<1, _>(&self.vertex_tangent, next);
+        prefetch_lines::<1, _>(&self.cumulative_s, next.wrapping_sub(w));
+        prefetch_lines::<1, _>(&self.cumulative_s, next.wrapping_add(w + 1));
+        self.slopes.prefetch(next.wrapping_sub(w) / BLOCK_SEGMENTS);
+    }
+}
+
 impl Curve for Polyline {
     fn length(&self) -> f64 {
         self.cumulative_s[self.segment_count()]
@@ -406,11 +434,18 @@ impl Curve for Polyline {
         near: Locator,
         memo: &mut WindowMemo,
     ) -> Projection {
-        if self.closed || self.search != WindowSearch::Slopes {
-            return self.nearest_in_window(x, s, half_width_m, near);
+        let p = if self.closed || self.search != WindowSearch::Slopes {
+            self.nearest_in_window(x, s, half_width_m, near)
+        } else {
+            let bounds = self.window_bounds(s, half_width_m, self.segment_guess(near));
+            self.nearest_by_slopes_remembering(x, &bounds, memo)
+        };
+        if let (Locator::Segment(now), Locator::Segment(before)) = (p.locator, near) {
+            if self.segment_count() >= PREFETCH_MIN_SEGMENTS {
+                self.prefetch_next(now, before);
+            }
         }
-        let bounds = self.window_bounds(s, half_width_m, self.segment_guess(near));
-        self.nearest_by_slopes_remembering(x, &bounds, memo)
+        p
     }
     fn nearest_if_nearer(
         &self,
