@@ -339,9 +339,9 @@ impl Polyline {
     /// now that this one found its answer on segment `now` after the last one's on
     /// `before`: the segments about `now + (now − before)` (the tests one by one, the
     /// tangent's interpolation), the arclengths at that window's ends, and its blocks'
-    /// cones. A guide too large for the cache streams through it as the hand moves, and
-    /// each tick would otherwise wait on a dozen or more lines from memory. Only hints:
-    /// they change no answer.
+    /// cones, origins and groups (29 lines). A guide too large for the cache streams
+    /// through it as the hand moves, and each tick would otherwise wait on a dozen or more
+    /// lines from memory. Only hints: they change no answer.
     fn prefetch_next(&self, now: usize, before: usize) {
         use crate::prefetch::prefetch_lines;
         let next = (2 * now).wrapping_sub(before);
