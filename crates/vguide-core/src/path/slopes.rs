@@ -149,13 +149,16 @@ impl SlopeBlocks {
     /// nearer `x` than the one `reach` bounds.
     #[inline(always)]
     pub fn first_not_falling(&self, blocks: Range<usize>, reach: &Reach) -> Option<usize> {
+        // The loop's bound is the cones' bounds check; every block has its group.
+        let cones = &self.cones[..blocks.end];
         let mut b = blocks.start;
-        while b < blocks.end {
-            if b % GROUP_BLOCKS == 0 && self.groups[b / GROUP_BLOCKS].falls(reach) {
+        while let Some(cone) = cones.get(b) {
+            let group = (b % GROUP_BLOCKS == 0).then(|| self.groups.get(b / GROUP_BLOCKS));
+            if group.flatten().is_some_and(|g| g.falls(reach)) {
                 b += GROUP_BLOCKS;
                 continue;
             }
-            if !self.cones[b].falls(reach) {
+            if !cone.falls(reach) {
                 return Some(b);
             }
             b += 1;

@@ -64,6 +64,9 @@ pub struct Polyline {
     closed: bool,
     /// Arclength at the start of each segment, plus `L` at the end: `segments + 1` entries.
     cumulative_s: Vec<f64>,
+    /// `L`, the last of `cumulative_s`, kept beside it: read several times a tick, without
+    /// an index or its bounds check.
+    length: f64,
     segment_direction: Vec<Vector>,
     vertex_tangent: Vec<Vector>,
     /// Boxed: it is large, and read only by global queries (not every tick).
@@ -89,6 +92,7 @@ impl Clone for Polyline {
             vertices: self.vertices.clone(),
             closed: self.closed,
             cumulative_s: self.cumulative_s.clone(),
+            length: self.length,
             segment_direction: self.segment_direction.clone(),
             vertex_tangent: self.vertex_tangent.clone(),
             index: self.index.clone(),
@@ -200,6 +204,7 @@ impl Polyline {
         Ok(Self {
             vertices,
             closed,
+            length: cumulative_s[segments],
             cumulative_s,
             segment_direction,
             vertex_tangent,
@@ -359,7 +364,7 @@ impl Polyline {
 
 impl Curve for Polyline {
     fn length(&self) -> f64 {
-        self.cumulative_s[self.segment_count()]
+        self.length
     }
     fn is_closed(&self) -> bool {
         self.closed
