@@ -2,6 +2,11 @@
 //! time: each read advances the dynamics to the clock's present with the last commanded
 //! force and the scripted hand held. The hand's force is reported through a
 //! [`ForceCell`] (the simulator's own channel), not through the device trait.
+//!
+//! The simulated world starts at the first enable or read, not when the device is built:
+//! the time a session takes to open (its log, its threads: tens of milliseconds on a loaded
+//! machine) passes before it, so the first sample is the initial state however late the
+//! servo loop starts, and the hand's script starts with the loop.
 
 use std::time::Duration;
 
@@ -38,6 +43,8 @@ pub struct SimulatedDevice<C: Clock> {
     hand: HandInput,
     path: Path,
     clock: C,
+    /// Whether the world has started (at the first enable or read).
+    started: bool,
     start: Duration,
     last: Duration,
     force: Vector,
@@ -56,6 +63,7 @@ impl<C: Clock> SimulatedDevice<C> {
             hand,
             path,
             clock,
+            started: false,
             start: now,
             last: now,
             force: Vector::zeros(),
@@ -81,6 +89,15 @@ impl<C: Clock> SimulatedDevice<C> {
     pub fn hand_force(&self) -> Arc<ForceCell> {
         self.hand_force.clone()
     }
+
+    /// Starts the simulated world at the clock's present, unless it has started.
+    fn start_world(&mut self) {
+        if !self.started {
+            self.started = true;
+            self.start = self.clock.now();
+            self.last = self.start;
+        }
+    }
 }
 
 impl<C: Clock> HapticDevice for SimulatedDevice<C> {
@@ -100,6 +117,7 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
     }
 
     fn enable(&mut self) -> Result<(), Self::Error> {
+        self.start_world();
         self.enabled = true;
         Ok(())
     }
@@ -111,6 +129,7 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
     }
 
     fn read(&mut self) -> Result<DeviceSample, Self::Error> {
+        self.start_world();
         let now = self.clock.now();
         let elapsed = now.saturating_sub(self.last).as_secs_f64();
         if elapsed > 0.0 {
@@ -144,5 +163,61 @@ impl<C: Clock> HapticDevice for SimulatedDevice<C> {
     fn command_force(&mut self, force_n: Vector) -> Result<(), Self::Error> {
         self.force = force_n;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::device::DeviceParams;
+    use vguide_core::path::Circle;
+    use vguide_core::tracking::TrackingConfig;
+    use vguide_device::clock::FakeClock;
+
+    const MASS_KG: f64 = 0.06;
+    const PUSH_N: f64 = 0.2;
+    const HAND_START_S: f64 = 0.010;
+
+    /// A free mass at rest on a circle of radius 5 cm, pushed along it from 10 ms on.
+    fn device(clock: FakeClock) -> SimulatedDevice<FakeClock> {
+        let params = DeviceParams {
+            mass: MASS_KG,
+            damping: 0.0,
+            coulomb_friction: 0.0,
+        };
+        let device = SimDevice::new(params, Point::new(0.05, 0.0, 0.0), Vector::zeros()).unwrap();
+        let path = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
+        let hand = HandInput::tangent(PUSH_N, HAND_START_S, TrackingConfig::default()).unwrap();
+        SimulatedDevice::new(device, hand, path.into(), clock, 3.3)
+    }
+
+    #[test]
+    fn the_world_starts_when_the_loop_starts_however_late_after_the_device_is_built() {
+        let clock = FakeClock::new();
+        let mut sim = device(clock.clone());
+        // The session takes 50 ms to open after building the device: had the world started
+        // then, the hand would have pushed for 40 ms (2.7 mm) before the first read.
+        clock.advance(Duration::from_millis(50));
+        sim.enable().unwrap();
+        let start = Point::new(0.05, 0.0, 0.0);
+        for _ in 0..=10 {
+            let sample = sim.read().unwrap();
+            assert_eq!(sample.position, start, "moved before the hand's start");
+            clock.advance(Duration::from_millis(1));
+        }
+        // Reads at 11 .. 19 ms of the world's time, then the last at 20 ms.
+        for _ in 0..9 {
+            sim.read().unwrap();
+            clock.advance(Duration::from_millis(1));
+        }
+        // The hand pushed a free mass from rest for 10 ms (each read steps with the force
+        // felt at the start of its interval): y = (F/m) t² / 2 to the integration's error
+        // (a 0.1 ms sub-step).
+        let y = sim.read().unwrap().position.y;
+        let expected = PUSH_N / MASS_KG * 0.010f64.powi(2) / 2.0;
+        assert!(
+            (y / expected - 1.0).abs() < 0.05,
+            "y {y}, expected {expected}"
+        );
     }
 }
