@@ -187,9 +187,14 @@ impl GuidanceField {
         }
     }
 
-    /// The profile's speed at a projection: from its angle on a circle with a sinusoid of
-    /// one cycle round it ([`CircleSinusoid`]), else looked up at its `s`.
+    /// The profile's speed at a projection: a constant's own, from its angle on a circle
+    /// with a sinusoid of one cycle round it ([`CircleSinusoid`]), else looked up at its `s`.
     fn speed_at(&self, projection: &Projection) -> f64 {
+        // A constant profile's speed without the call to the general lookup (about 20
+        // instructions a tick).
+        if let SpeedProfile::Constant { speed } = self.speed {
+            return speed;
+        }
         match (&self.speed_on_circle, projection.locator) {
             (Some(on_circle), Locator::Angle { s, cos, sin }) if s == projection.s => {
                 on_circle.at_angle(cos, sin)
