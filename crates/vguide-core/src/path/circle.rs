@@ -242,7 +242,9 @@ impl Circle {
     }
 
     /// The projection of `x` onto the point at `(cos, sin)`, at arclength `s` (unwrapped
-    /// or not; its locator holds `s` wrapped).
+    /// or not; its locator holds `s` wrapped). Inlined into the turn, the tick's usual
+    /// way here: called, it cost about 25 instructions more a tick.
+    #[inline(always)]
     fn projection_at_angle(&self, x: &Point, s: f64, cos: f64, sin: f64) -> Projection {
         let point = self.point_at_angle(cos, sin);
         Projection {
