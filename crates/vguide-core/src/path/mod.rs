@@ -155,6 +155,7 @@ pub trait Curve {
     }
 
     /// Wraps (closed) or clamps (open) an arclength into the curve's range.
+    #[inline]
     fn wrap(&self, s: f64) -> f64 {
         let l = self.length();
         if self.is_closed() {

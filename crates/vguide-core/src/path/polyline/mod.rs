@@ -266,19 +266,25 @@ impl Polyline {
 
     /// [`Polyline::segment_at`] searched from segment `guess` (any value gives the same
     /// answer; a good one, a few steps). Leaves the shared hint alone.
+    ///
+    /// Inlined where it is called for its usual case, `s` inside the guess (where the
+    /// open polyline's looser end rules agree, and a closed one's `s` needs no wrap); the
+    /// rest is a call.
+    #[inline]
     fn segment_near(&self, s: f64, guess: usize) -> usize {
+        if self.holds_within(guess, s) {
+            return guess;
+        }
+        self.segment_near_searched(s, guess)
+    }
+
+    /// [`Polyline::segment_near`] when the guess does not hold `s` inside it.
+    #[inline(never)]
+    fn segment_near_searched(&self, s: f64, guess: usize) -> usize {
         // A closed polyline's `s` wraps into `[0, L)`. An open one's is not clamped: the
         // first segment holds all below it and the last all past it, so clamping changes
         // no answer (a NaN stays NaN either way).
-        let s = if self.closed {
-            // Inside the guess, `s` lies in `[0, L)`, where wrapping leaves it as it is.
-            if self.holds_within(guess, s) {
-                return guess;
-            }
-            self.wrap(s)
-        } else {
-            s
-        };
+        let s = if self.closed { self.wrap(s) } else { s };
         let c = self.cumulative_s.as_slice();
         let last = c.len() - 2;
         let guess = guess.min(last);
@@ -314,6 +320,7 @@ impl Polyline {
     }
 
     /// The interpolated unit tangent at (wrapped) arclength `s` on segment `i`.
+    #[inline]
     fn tangent_in_segment(&self, i: usize, s: f64) -> Unit<Vector> {
         let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
         let u = ((s - self.cumulative_s[i]) / len).clamp(0.0, 1.0);

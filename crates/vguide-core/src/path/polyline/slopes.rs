@@ -255,6 +255,7 @@ impl Polyline {
     /// them (where the window goes on beyond them) are farther than it by more than
     /// rounding: then every segment the walks passed over, along which the distance falls
     /// to the first or rises from the last, is farther too.
+    #[inline]
     fn nearest_on_stretch(
         &self,
         x: &Point,

@@ -7,6 +7,7 @@ use super::{Curve, MAX_WINDOW_SEGMENTS, Point, Polyline, Projection, WindowSearc
 impl Polyline {
     /// Arclength of vertex `k` in unwrapped coordinates: on a closed polyline `k` may be
     /// negative or exceed the segment count; on an open one it is clamped.
+    #[inline]
     fn vertex_s(&self, k: isize) -> f64 {
         let m = self.segment_count() as isize;
         if self.closed {
