@@ -120,6 +120,7 @@ impl PauseClock {
 
     /// Advances the rule by one tick of `dt_s` at tracked arclength `s`, and returns the
     /// factor in `[0, 1]` that scales the desired speed and every push.
+    #[inline]
     pub fn update(
         &mut self,
         schedule: &PauseSchedule,

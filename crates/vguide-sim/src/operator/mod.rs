@@ -208,7 +208,7 @@ impl Operator {
         self.believed.iter_mut().for_each(|v| *v = v0);
     }
 
-    #[inline]
+    #[inline(always)]
     fn bin(&self, s: f64) -> usize {
         let s = if self.closed {
             // `rem_euclid` without its `fmod` for the first 64 laps either side.

@@ -320,7 +320,7 @@ impl Polyline {
     }
 
     /// The interpolated unit tangent at (wrapped) arclength `s` on segment `i`.
-    #[inline]
+    #[inline(always)]
     fn tangent_in_segment(&self, i: usize, s: f64) -> Unit<Vector> {
         let len = self.cumulative_s[i + 1] - self.cumulative_s[i];
         let u = ((s - self.cumulative_s[i]) / len).clamp(0.0, 1.0);
