@@ -171,9 +171,7 @@ impl Curve for Circle {
     }
     /// From the last projection's angle, when `near` holds it at `s`: the turn to the new
     /// point's direction, without `atan2` (`Circle::turned_from`). Otherwise, and for
-    /// turns too large for that, the range search. The turn is inlined where this is
-    /// called; the range search is a call.
-    #[inline]
+    /// turns too large for that, the range search.
     fn nearest_in_window(&self, x: &Point, s: f64, half_width_m: f64, near: Locator) -> Projection {
         if let Locator::Angle { s: at, cos, sin } = near {
             if at == s {
@@ -182,14 +180,6 @@ impl Curve for Circle {
                 }
             }
         }
-        self.nearest_in_tracking_window(x, s, half_width_m)
-    }
-}
-
-impl Circle {
-    /// The nearest point of the tracking window about `s`, by the range search.
-    #[inline(never)]
-    fn nearest_in_tracking_window(&self, x: &Point, s: f64, half_width_m: f64) -> Projection {
         let (lo, hi) = self.tracking_window(s, half_width_m);
         self.nearest_in_range(x, lo, hi)
     }
