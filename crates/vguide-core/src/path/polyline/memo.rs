@@ -14,9 +14,12 @@ use super::slopes::TIE_MARGIN;
 use super::window::{Best, project_on};
 use super::{Point, Polyline, Projection};
 
-/// Segments beyond the stretch the slopes decided, on either side, that a memo leaves
-/// uncovered (projected onto while it holds): the wider, the longer a memo lasts.
-const MEMO_WIDENING: usize = 1;
+/// Segments beyond the stretch the slopes decided and the one either side of it, on either
+/// side, that a memo leaves uncovered (projected onto while it holds): the wider, the
+/// longer a memo lasts, and the more it projects onto each tick. None is cheapest: on the
+/// trajectory study (325-vertex open guide, `--subjects 1`) 1,518.9 M instructions in all,
+/// against 1,574.5 M with one and 1,641.2 M with two (callgrind, the same answers).
+const MEMO_WIDENING: usize = 0;
 
 /// Most segments a memo's answer projects onto; beyond this, a fresh search is cheaper.
 const MAX_MEMO_CANDIDATES: usize = 4 * MEMO_WIDENING + 8;
