@@ -110,7 +110,7 @@ impl Polyline {
     /// The segments of `[lo, hi]` (those starting below `hi`, the first always, as the scan
     /// visits them), the first and last searched from `guesses`; `None` when they would
     /// lap a closed path.
-    #[inline]
+    #[inline(always)]
     pub(super) fn window_segments(
         &self,
         (lo, hi, lap_offset): (f64, f64, f64),

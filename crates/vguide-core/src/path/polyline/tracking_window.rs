@@ -33,7 +33,7 @@ impl Polyline {
 
     /// [`Curve::tracking_window`], with `s`'s segment searched from `guess`; also returns
     /// that segment, unwrapped, and which ends the segment bound set.
-    #[inline]
+    #[inline(always)]
     pub(super) fn window_bounds(&self, s: f64, half_width_m: f64, guess: usize) -> WindowBounds {
         let m = self.segment_count() as isize;
         // A tracked `s` is wrapped into the first lap, where `floor(s / L)` is 0 (a
