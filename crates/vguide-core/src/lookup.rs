@@ -5,14 +5,35 @@
 /// `table.partition_point(|&c| c <= x)` for an ascending `table`, found by doubling steps
 /// from `guess` to a bracket that holds the answer and a binary search of only that
 /// bracket. The result is the same whatever the guess (any `guess` is clamped into range).
+/// Inlined where it is called for the usual servo-rate case, `x` still in the guess's
+/// interval; the search itself stays out of line.
+#[inline]
 pub(crate) fn partition_from(table: &[f64], guess: usize, x: f64) -> usize {
+    if holds(table, guess, x) {
+        return guess + 1;
+    }
+    partition_searched(table, guess, x)
+}
+
+/// True when `x` lies in the interval from entry `guess` (the last's running on past the
+/// end): where [`partition_from`] answers `guess + 1`.
+#[inline(always)]
+fn holds(table: &[f64], guess: usize, x: f64) -> bool {
+    match table.get(guess) {
+        Some(&start) => start <= x && table.get(guess + 1).is_none_or(|&end| x < end),
+        None => false,
+    }
+}
+
+/// [`partition_from`] searched by doubling steps from `guess` (clamped into range).
+#[inline(never)]
+fn partition_searched(table: &[f64], guess: usize, x: f64) -> usize {
     let n = table.len();
     if n == 0 {
         return 0;
     }
     let guess = guess.min(n - 1);
-    // The usual servo-rate case: `x` still in the guess's interval.
-    if table[guess] <= x && (guess + 1 == n || x < table[guess + 1]) {
+    if holds(table, guess, x) {
         return guess + 1;
     }
     let (lo, hi) = bracket(table, guess, x);

@@ -270,6 +270,7 @@ impl SpeedProfile {
     /// [`SpeedProfile::at`], with a recorded table searched from entry `*hint` (any value
     /// gives the same speed; `usize::MAX` starts where an evenly sampled table would hold
     /// `s`). `*hint` is left at the entry found, for the next query nearby.
+    #[inline]
     pub fn at_hinted(&self, s: f64, hint: &mut usize) -> f64 {
         self.at_with(s, hint, f64::cos)
     }
