@@ -32,6 +32,19 @@ pub fn rem_euclid(s: f64, length: f64) -> f64 {
     if (length..2.0 * length).contains(&s) {
         return s - length;
     }
+    rem_euclid_beyond(s, length)
+}
+
+/// [`rem_euclid`] outside the first two laps, out of line: the two checks above stay small
+/// enough to inline wherever a tick wraps an arclength.
+#[inline(never)]
+fn rem_euclid_beyond(s: f64, length: f64) -> f64 {
+    // The third and fourth laps (a circle trial's third): `reduce`'s two subtractions
+    // there, `2^1·L` and then `2^0·L` where it fits, without its four comparisons first.
+    if (2.0 * length..4.0 * length).contains(&s) {
+        let r = s - 2.0 * length;
+        return if r >= length { r - length } else { r };
+    }
     let far = length * f64::from(1u32 << FAST_LAPS_LOG2);
     let magnitude = s.abs();
     // NaN and infinities fail this too.

@@ -47,6 +47,21 @@ proptest! {
     }
 
     #[test]
+    fn rem_euclid_matches_std_in_the_third_and_fourth_laps(
+        length in 1e-6f64..1e3,
+        laps in 2.0f64..4.0,
+        edge in 2i32..=4,
+        ulps in -3i64..=3,
+    ) {
+        // Random, and a few ulps either side of `2L`, `3L` and `4L` (where the fast path
+        // starts, subtracts once more, and ends).
+        for s in [laps * length, nudge(f64::from(edge) * length, ulps)] {
+            prop_assert!(same_bits(lap::rem_euclid(s, length), s.rem_euclid(length)),
+                "s = {s:e}, length = {length:e}");
+        }
+    }
+
+    #[test]
     fn rem_euclid_matches_std_at_whole_laps(
         length in 1e-6f64..1e3,
         k in -70i32..70,
