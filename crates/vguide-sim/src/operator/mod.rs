@@ -108,6 +108,16 @@ fn bin_index(q: f64, bins: usize) -> usize {
     (q as u32 as usize).min(bins - 1)
 }
 
+/// Three standard normal draws from `rng`, x then y then z. The draw has this one call
+/// site, so it inlines here: called three times a tick, it stayed a call each.
+fn standard_normals(rng: &mut ChaCha8Rng) -> Vector {
+    let mut draws = [0.0; 3];
+    for draw in &mut draws {
+        *draw = rng.sample(StandardNormal);
+    }
+    Vector::from(draws)
+}
+
 impl Operator {
     /// A fresh operator for `path`, ticking every `dt` seconds, believing
     /// `params.initial_speed` everywhere, in bins of `bin_length` metres. `seed` drives the
@@ -127,11 +137,7 @@ impl Operator {
         let bins = ((length / bin_length).ceil() as usize).clamp(1, 100_000);
         let delay_ticks = (params.reaction_delay / dt).round() as usize;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let direction = Vector::new(
-            rng.sample(StandardNormal),
-            rng.sample(StandardNormal),
-            rng.sample(StandardNormal),
-        );
+        let direction = standard_normals(&mut rng);
         let tremor_direction = Unit::try_new(direction, 1e-9).unwrap_or(Vector::x_axis());
         let tremor_phase = rng.random_range(0.0..TAU);
         let noise_alpha = 1.0 - (-TAU * params.noise_bandwidth_hz * dt).exp();
@@ -339,11 +345,7 @@ impl Operator {
         let voluntary = (x_e - x) * p.hand_stiffness + (v_e - v) * p.hand_damping + feedforward;
 
         // Signal-dependent noise: band-limited, standard deviation σ·|f_vol|.
-        let white = Vector::new(
-            self.rng.sample::<f64, _>(StandardNormal),
-            self.rng.sample::<f64, _>(StandardNormal),
-            self.rng.sample::<f64, _>(StandardNormal),
-        ) * self.noise_scale;
+        let white = standard_normals(&mut self.rng) * self.noise_scale;
         self.noise_state += (white - self.noise_state) * self.noise_alpha;
         let noise = self.noise_state * (p.motor_noise * voluntary.norm());
 
