@@ -25,18 +25,15 @@ fn holds(table: &[f64], guess: usize, x: f64) -> bool {
     }
 }
 
-/// [`partition_from`] searched by doubling steps from `guess` (clamped into range).
+/// [`partition_from`] searched by doubling steps from `guess` (clamped into range; the
+/// bracket holds the answer whether or not `x` is in the guess's interval).
 #[inline(never)]
 fn partition_searched(table: &[f64], guess: usize, x: f64) -> usize {
     let n = table.len();
     if n == 0 {
         return 0;
     }
-    let guess = guess.min(n - 1);
-    if holds(table, guess, x) {
-        return guess + 1;
-    }
-    let (lo, hi) = bracket(table, guess, x);
+    let (lo, hi) = bracket(table, guess.min(n - 1), x);
     lo + table[lo..hi].partition_point(|&c| c <= x)
 }
 
