@@ -31,6 +31,8 @@ pub(crate) struct Plan<'a> {
     pub(crate) targets: &'a [Target],
     pub(crate) templates: &'a Templates,
     pub(crate) freehand: &'a [Scenario],
+    /// Familiarised operators shared with other runs, where the caller gives them.
+    pub(crate) familiarised: Option<&'a crate::Familiarised>,
 }
 
 /// What one block (a subject in a condition) produced.
@@ -135,12 +137,26 @@ pub(crate) fn run_block(
     let spec = plan.spec;
     let condition = plan.conditions[block.condition_index];
     let templates = &plan.templates[block.condition_index];
-    let mut operator = block_operator(spec, &templates[0].0, block)?;
+    let drawn = block_operator(spec, &templates[0].0, block)?;
     let familiar = match spec.config.protocol.familiarisation {
         Familiarisation::Neutral => &templates[0].1,
         Familiarisation::Condition => &templates[0].0,
     };
-    familiarise(spec, familiar, &mut operator);
+    let familiarised = move || {
+        let mut operator = drawn;
+        familiarise(spec, familiar, &mut operator);
+        operator
+    };
+    let mut operator = match plan.familiarised {
+        Some(store) => store
+            .get_or_familiarise(block.subject, block.condition_index, familiarised)
+            .ok_or(ExperimentError::Option {
+                name: "familiarised",
+                value: format!("block {} / {}", block.subject + 1, condition.name()),
+                range: "a block of the spec the store was made for".into(),
+            })?,
+        None => familiarised(),
+    };
 
     let traced = block.subject < spec.traced_subjects;
     let mut out = BlockOutput::default();

@@ -5,7 +5,9 @@ use std::path::{Path as FsPath, PathBuf};
 
 use serde::Deserialize;
 use vguide_sim::operator::Population;
-use vguide_sim::scenario::{CouplingConfig, DeviceConfig, FixtureConfig, TrackingTable};
+use vguide_sim::scenario::{
+    CouplingConfig, DeviceConfig, FixtureConfig, FixtureKind, TrackingTable,
+};
 
 use crate::error::ExperimentError;
 use vguide_core::range::{Range, check};
@@ -368,15 +370,23 @@ const FIXTURE_KEYS: [&str; 9] = [
 /// True when `key` (bare, or `fixture.name`) is a fixture gain the freehand condition
 /// never reads, so that its trials are the same whatever the key's value.
 pub fn freehand_ignores(key: &str) -> bool {
+    // Freehand has no fixture: of the gains only `k_c` (which shapes the field its metrics
+    // read) and `field_at` apply to it.
+    fixtures_ignore(key, &[(FixtureKind::None, false)])
+}
+
+/// True when `key` (bare, or `fixture.name`) is a fixture gain that none of `fixtures`
+/// (each a kind, with speed guidance on or off) reads.
+pub fn fixtures_ignore(key: &str, fixtures: &[(FixtureKind, bool)]) -> bool {
     let (section, name) = match key.split_once('.') {
         Some((section, name)) => (section, name),
         None => (resolve_bare_key(key).unwrap_or(""), key),
     };
-    // Freehand has no fixture: of the gains only `k_c` (which shapes the field its metrics
-    // read) and `field_at` apply to it.
     section == "fixture"
         && FIXTURE_KEYS.contains(&name)
-        && !vguide_sim::scenario::fixture_uses(vguide_sim::scenario::FixtureKind::None, name)
+        && fixtures
+            .iter()
+            .all(|&(kind, guided)| !vguide_sim::scenario::fixture_reads(kind, guided, name))
 }
 
 const COUPLING_KEYS: [&str; 4] = ["stiffness", "damping", "admittance", "coupling_damping"];

@@ -18,6 +18,7 @@ pub mod fade;
 pub mod protocol;
 pub mod report;
 pub mod retention;
+pub mod reuse;
 pub mod robustness;
 pub mod sensitivity;
 pub mod shard;
@@ -38,6 +39,7 @@ pub use config::ExperimentConfig;
 pub use error::ExperimentError;
 use protocol::Target;
 pub use protocol::{Condition, ExperimentKind};
+pub use reuse::{Familiarised, Reuse};
 pub use trial::{TraceSample, TrialMetrics};
 
 /// What to run.
@@ -274,22 +276,29 @@ pub fn run_experiment(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<ExperimentOutcome, ExperimentError> {
-    run_experiment_reusing(spec, threads, progress, None)
+    run_experiment_reusing(spec, threads, progress, Reuse::default())
 }
 
-/// [`run_experiment`], with the freehand blocks taken from `freehand` (the freehand rows
-/// of an earlier run) instead of run again, when that earlier run was of a spec that
-/// differs from this one only in what the freehand condition never reads (see
-/// [`config::freehand_ignores`]): the caller's promise. The outcome is then exactly
-/// `run_experiment`'s. Ignored (everything runs) when the spec traces subjects or has a
-/// retention block, whose freehand parts are not in the rows.
+/// [`run_experiment`], taking what `reuse` holds from earlier runs instead of running it
+/// again:
+/// - the freehand blocks from `reuse.freehand` (the freehand rows of an earlier run),
+///   when that run's spec differs from this one only in what the freehand condition
+///   never reads (see [`config::freehand_ignores`]). Ignored (everything runs) when the
+///   spec traces subjects or has a retention block, whose freehand parts are not in the
+///   rows;
+/// - each block's familiarised operator from `reuse.familiarised`, when every run that
+///   shares it differs only in what no familiarisation reads (see
+///   [`ExperimentSpec::familiarisation_ignores`]).
+///
+/// Both are the caller's promise; the outcome is then exactly `run_experiment`'s.
 pub fn run_experiment_reusing(
     spec: &ExperimentSpec,
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
-    freehand: Option<&[TrialRow]>,
+    reuse: Reuse<'_>,
 ) -> Result<ExperimentOutcome, ExperimentError> {
-    let reuse = freehand
+    let freehand_rows = reuse
+        .freehand
         .filter(|_| spec.traced_subjects == 0 && spec.config.protocol.retention_trials == 0);
     check_counts(spec.subjects, spec.trials)?;
     let guide = match (spec.kind, &spec.guide) {
@@ -345,13 +354,14 @@ pub fn run_experiment_reusing(
         targets: &targets,
         templates: &templates,
         freehand: &freehand,
+        familiarised: reuse.familiarised,
     };
     let run = |block: &Block| {
         let trial_done = || {
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(d, total);
         };
-        match reuse {
+        match freehand_rows {
             Some(rows) if conditions[block.condition_index] == Condition::FREEHAND => {
                 Ok(block::reused(rows, block, spec.trials, &trial_done))
             }

@@ -1,5 +1,6 @@
 //! Parameter sweeps: an experiment run at every point of a grid over config keys.
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -7,7 +8,7 @@ use rayon::prelude::*;
 use crate::config::{ExperimentConfig, set_key};
 use crate::error::ExperimentError;
 use crate::report::{ConditionSummary, summarise};
-use crate::{ExperimentSpec, run_experiment_reusing};
+use crate::{ExperimentSpec, Familiarised, Reuse, run_experiment_reusing};
 
 /// One swept key and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,6 +102,7 @@ pub fn run_sweep(
         .filter(|i| shard.is_none_or(|s| s.holds(*i)))
         .map(|index| Pending::new(&base_spec, base_table, axes, index))
         .collect::<Result<Vec<_>, _>>()?;
+    let families = Families::new(&base_spec, axes, &pending);
     let total = pending.len();
     let done = AtomicUsize::new(0);
     let point_done = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -112,7 +114,7 @@ pub fn run_sweep(
     let mut freehand: Option<Vec<crate::TrialRow>> = None;
     if axes.iter().all(|a| crate::config::freehand_ignores(&a.key)) {
         for point in pending.by_ref() {
-            let (point, rows) = point.run(threads, None);
+            let (point, rows) = point.run(threads, Reuse::default(), &families);
             point_done();
             points.push(point);
             if rows.is_some() {
@@ -126,7 +128,11 @@ pub fn run_sweep(
     points.extend(pool.install(|| {
         rest.into_par_iter()
             .map(|point| {
-                let (point, _) = point.run(1, freehand.as_deref());
+                let reuse = Reuse {
+                    freehand: freehand.as_deref(),
+                    familiarised: None,
+                };
+                let (point, _) = point.run(1, reuse, &families);
                 point_done();
                 point
             })
@@ -146,6 +152,54 @@ fn with_guide(spec: &ExperimentSpec) -> Result<ExperimentSpec, ExperimentError> 
         )?);
     }
     Ok(spec)
+}
+
+/// The grid's familiarisation families: points whose axes differ only where no
+/// familiarisation reads (`k_sv` with neutral familiarisation) share one store of
+/// familiarised operators, so that each block familiarises once per family.
+struct Families {
+    /// Per axis: true when no familiarisation reads it.
+    ignored: Vec<bool>,
+    /// The stores, by the bits of the values of the axes that are read; empty when every
+    /// axis is read (each point its own family).
+    stores: HashMap<Vec<u64>, Familiarised>,
+}
+
+impl Families {
+    fn new(spec: &ExperimentSpec, axes: &[Axis], points: &[Pending]) -> Self {
+        let ignored: Vec<bool> = axes
+            .iter()
+            .map(|a| spec.familiarisation_ignores(&a.key))
+            .collect();
+        let mut families = Self {
+            ignored,
+            stores: HashMap::new(),
+        };
+        if families.ignored.contains(&true) {
+            for point in points {
+                let key = families.key(&point.values);
+                families
+                    .stores
+                    .entry(key)
+                    .or_insert_with(|| Familiarised::for_spec(spec));
+            }
+        }
+        families
+    }
+
+    fn key(&self, values: &[f64]) -> Vec<u64> {
+        values
+            .iter()
+            .zip(&self.ignored)
+            .filter(|(_, ignored)| !**ignored)
+            .map(|(v, _)| v.to_bits())
+            .collect()
+    }
+
+    /// The store of the family of the point at `values`.
+    fn of(&self, values: &[f64]) -> Option<&Familiarised> {
+        self.stores.get(&self.key(values))
+    }
 }
 
 /// A grid point not yet run: its axis values, and its spec or why its config is invalid.
@@ -196,15 +250,20 @@ impl Pending {
         })
     }
 
-    /// Runs the point on `threads`, reusing `freehand`'s rows where given; also returns
-    /// the point's own rows when it ran.
+    /// Runs the point on `threads`, reusing `reuse`'s freehand rows where given and its
+    /// family's familiarised operators; also returns the point's own rows when it ran.
     fn run(
         self,
         threads: usize,
-        freehand: Option<&[crate::TrialRow]>,
+        reuse: Reuse<'_>,
+        families: &Families,
     ) -> (SweepPoint, Option<Vec<crate::TrialRow>>) {
+        let reuse = Reuse {
+            familiarised: families.of(&self.values),
+            ..reuse
+        };
         let (summary, rows) = match &self.spec {
-            Ok(spec) => match run_experiment_reusing(spec, threads, &|_, _| {}, freehand) {
+            Ok(spec) => match run_experiment_reusing(spec, threads, &|_, _| {}, reuse) {
                 Ok(outcome) => (Ok(summarise(&outcome, spec.seed)), Some(outcome.rows)),
                 Err(e) => (Err(e.to_string()), None),
             },

@@ -1,8 +1,9 @@
 //! A sweep over fixture gains runs the freehand condition once and takes its trials from
-//! there at every other grid point. That must change nothing: each point's summary equals
-//! the summary of the same experiment run in full on its own.
+//! there at every other grid point, and familiarises each block once per family of points
+//! that differ only in gains no familiarisation reads (`k_sv`). That must change nothing:
+//! each point's summary equals the summary of the same experiment run in full on its own.
 
-use vguide_experiment::config::{ExperimentConfig, freehand_ignores, set_key};
+use vguide_experiment::config::{ExperimentConfig, freehand_ignores, set_key, set_string};
 use vguide_experiment::report::summarise;
 use vguide_experiment::sweep::{parse_axis, run_sweep};
 use vguide_experiment::{ExperimentKind, ExperimentSpec, SpecOptions, run_experiment};
@@ -13,6 +14,10 @@ fn defaults() -> toml::Table {
 }
 
 fn spec(out: &str) -> ExperimentSpec {
+    spec_from(out, defaults())
+}
+
+fn spec_from(out: &str, table: toml::Table) -> ExperimentSpec {
     let options = SpecOptions {
         kind: ExperimentKind::Circle,
         config_file: None,
@@ -24,11 +29,13 @@ fn spec(out: &str) -> ExperimentSpec {
         conditions: None,
         replace: true,
     };
-    ExperimentSpec::new(&options, defaults()).unwrap()
+    ExperimentSpec::new(&options, table).unwrap()
 }
 
+/// The grid's points (k_τ, 5) and (k_τ, 30) share their familiarised operators, since
+/// neutral familiarisation runs the passive fixture without speed guidance.
 #[test]
-fn a_sweep_point_with_reused_freehand_trials_equals_its_full_run() {
+fn a_sweep_point_with_reused_freehand_trials_and_familiarisation_equals_its_full_run() {
     let base = spec("vguide-test-sweep-reuse");
     let axes = [
         parse_axis("k_tau=0.2:0.8:2").unwrap(),
@@ -75,6 +82,44 @@ fn only_fixture_gains_freehand_never_reads_are_reused() {
         "nonsense",
     ] {
         assert!(!freehand_ignores(key), "{key}");
+    }
+}
+
+#[test]
+fn only_gains_no_familiarisation_reads_share_the_familiarised_operators() {
+    // Neutral familiarisation: the circle's passive+sg familiarises without guidance.
+    let neutral = spec("vguide-test-familiar-neutral");
+    for key in [
+        "k_sv",
+        "fixture.k_sv",
+        "k_delta_min",
+        "k_delta_max",
+        "speed_filter_hz",
+    ] {
+        assert!(neutral.familiarisation_ignores(key), "{key}");
+    }
+    for key in [
+        "k_tau",
+        "k_v",
+        "k_c",
+        "stiffness",
+        "operator.k_tau",
+        "nonsense",
+    ] {
+        assert!(!neutral.familiarisation_ignores(key), "{key}");
+    }
+    // Familiarised on the condition itself, the speed gains are read.
+    let mut table = defaults();
+    set_string(&mut table, "protocol", "familiarisation", "condition");
+    let itself = spec_from("vguide-test-familiar-condition", table);
+    for key in ["k_sv", "k_delta_min", "speed_filter_hz", "k_tau"] {
+        assert!(!itself.familiarisation_ignores(key), "{key}");
+    }
+    // The active fixture's familiarisation (the plain proxy) reads none of its gains.
+    let mut active = spec("vguide-test-familiar-active");
+    active.conditions = Some(vguide_experiment::Condition::parse_list("active+sg").unwrap());
+    for key in ["k_pf", "f_push", "k_sv", "k_tau"] {
+        assert!(active.familiarisation_ignores(key), "{key}");
     }
 }
 

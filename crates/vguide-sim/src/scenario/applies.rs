@@ -38,6 +38,24 @@ pub fn fixture_uses(kind: FixtureKind, key: &str) -> bool {
     fixture_keys(kind).contains(&key)
 }
 
+/// The keys of [`fixture_keys`] that only the speed guidance of `kind` reads: without it
+/// the passive gain is `k_v` alone (no exponent, no clamp, no speed estimate), and the
+/// speed loop's `k_pf` is not run.
+fn guidance_only_keys(kind: FixtureKind) -> &'static [&'static str] {
+    match kind {
+        FixtureKind::Passive => &["k_sv", "k_delta_min", "k_delta_max", "speed_filter_hz"],
+        FixtureKind::Active | FixtureKind::Impedance => &["k_pf"],
+        FixtureKind::None | FixtureKind::Free => &[],
+    }
+}
+
+/// True when the fixture `kind`, with speed guidance on or off, reads `[fixture]` key
+/// `key`. It may say a key is read that is not (`f_push` with guidance on), never the
+/// reverse: a key it calls unread changes nothing the fixture does.
+pub fn fixture_reads(kind: FixtureKind, speed_guidance: bool, key: &str) -> bool {
+    fixture_uses(kind, key) && (speed_guidance || !guidance_only_keys(kind).contains(&key))
+}
+
 fn input_keys(kind: InputKind) -> &'static [&'static str] {
     match kind {
         InputKind::None => &[],

@@ -9,7 +9,7 @@ use vguide_device::safety::SafetyTable;
 use crate::error::SimError;
 
 mod applies;
-pub use applies::fixture_uses;
+pub use applies::{fixture_reads, fixture_uses};
 mod build;
 mod data;
 mod gravity;
