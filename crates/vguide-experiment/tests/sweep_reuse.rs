@@ -157,3 +157,46 @@ fn a_sweep_gives_the_same_points_in_grid_order_on_any_number_of_threads() {
         }
     }
 }
+
+/// A store of familiarised operators made for another spec (here, one subject fewer) is
+/// refused with an error naming the block it does not hold, not read past its end.
+#[test]
+fn a_familiarisation_store_of_another_spec_is_an_error() {
+    let full = spec("vguide-test-familiar-store");
+    let one = ExperimentSpec {
+        subjects: 1,
+        ..full.clone()
+    };
+    let store = vguide_experiment::Familiarised::for_spec(&one);
+    let reuse = vguide_experiment::Reuse {
+        freehand: None,
+        familiarised: Some(&store),
+    };
+    let err = vguide_experiment::run_experiment_reusing(&full, 1, &|_, _| {}, reuse)
+        .err()
+        .expect("subject 2 is not in the store");
+    let message = err.to_string();
+    assert!(message.contains("block 2 / freehand"), "{message}");
+    // One condition fewer: subject 1's passive+sg is not subject 2's freehand.
+    let freehand_only = ExperimentSpec {
+        conditions: Some(vec![vguide_experiment::Condition::FREEHAND]),
+        ..full.clone()
+    };
+    let narrow = vguide_experiment::Familiarised::for_spec(&freehand_only);
+    let reuse_narrow = vguide_experiment::Reuse {
+        freehand: None,
+        familiarised: Some(&narrow),
+    };
+    let err = vguide_experiment::run_experiment_reusing(&full, 1, &|_, _| {}, reuse_narrow)
+        .err()
+        .expect("no passive+sg block is in the store");
+    let message = err.to_string();
+    assert!(message.contains("block 1 / passive+sg"), "{message}");
+    // The store's own spec runs from it, filling it the first time and reading it the
+    // second, and gives what a run without it gives.
+    let without = run_experiment(&one, 1, &|_, _| {}).unwrap();
+    for _ in 0..2 {
+        let with = vguide_experiment::run_experiment_reusing(&one, 1, &|_, _| {}, reuse).unwrap();
+        assert_eq!(with.rows, without.rows);
+    }
+}
