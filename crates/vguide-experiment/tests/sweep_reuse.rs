@@ -6,7 +6,10 @@
 use vguide_experiment::config::{ExperimentConfig, freehand_ignores, set_key, set_string};
 use vguide_experiment::report::summarise;
 use vguide_experiment::sweep::{parse_axis, run_sweep};
-use vguide_experiment::{ExperimentKind, ExperimentSpec, SpecOptions, run_experiment};
+use vguide_experiment::{
+    Condition, ExperimentKind, ExperimentSpec, Familiarised, Reuse, SpecOptions, run_experiment,
+    run_experiment_reusing,
+};
 
 /// The experiment defaults as a config table (what `vguide` starts from with no file).
 fn defaults() -> toml::Table {
@@ -158,8 +161,21 @@ fn a_sweep_gives_the_same_points_in_grid_order_on_any_number_of_threads() {
     }
 }
 
-/// A store of familiarised operators made for another spec (here, one subject fewer) is
-/// refused with an error naming the block it does not hold, not read past its end.
+/// `spec` run on one thread with `store` for its familiarised operators.
+fn run_with_store(
+    spec: &ExperimentSpec,
+    store: &Familiarised,
+) -> Result<vguide_experiment::ExperimentOutcome, vguide_experiment::ExperimentError> {
+    let reuse = Reuse {
+        freehand: None,
+        familiarised: Some(store),
+    };
+    run_experiment_reusing(spec, 1, &|_, _| {}, reuse)
+}
+
+/// A store of familiarised operators made for another spec (a subject or a condition
+/// fewer) is refused with an error naming the block it does not hold, not read past its
+/// end or at another block's place.
 #[test]
 fn a_familiarisation_store_of_another_spec_is_an_error() {
     let full = spec("vguide-test-familiar-store");
@@ -167,36 +183,27 @@ fn a_familiarisation_store_of_another_spec_is_an_error() {
         subjects: 1,
         ..full.clone()
     };
-    let store = vguide_experiment::Familiarised::for_spec(&one);
-    let reuse = vguide_experiment::Reuse {
-        freehand: None,
-        familiarised: Some(&store),
-    };
-    let err = vguide_experiment::run_experiment_reusing(&full, 1, &|_, _| {}, reuse)
-        .err()
-        .expect("subject 2 is not in the store");
-    let message = err.to_string();
-    assert!(message.contains("block 2 / freehand"), "{message}");
-    // One condition fewer: subject 1's passive+sg is not subject 2's freehand.
     let freehand_only = ExperimentSpec {
-        conditions: Some(vec![vguide_experiment::Condition::FREEHAND]),
+        conditions: Some(vec![Condition::FREEHAND]),
         ..full.clone()
     };
-    let narrow = vguide_experiment::Familiarised::for_spec(&freehand_only);
-    let reuse_narrow = vguide_experiment::Reuse {
-        freehand: None,
-        familiarised: Some(&narrow),
-    };
-    let err = vguide_experiment::run_experiment_reusing(&full, 1, &|_, _| {}, reuse_narrow)
-        .err()
-        .expect("no passive+sg block is in the store");
-    let message = err.to_string();
-    assert!(message.contains("block 1 / passive+sg"), "{message}");
+    // Subject 2 is not in the first store; in the second, subject 1's passive+sg would sit
+    // where subject 2's freehand does.
+    for (store_spec, missing) in [
+        (&one, "block 2 / freehand"),
+        (&freehand_only, "block 1 / passive+sg"),
+    ] {
+        let store = Familiarised::for_spec(store_spec);
+        let message = run_with_store(&full, &store)
+            .expect_err(missing)
+            .to_string();
+        assert!(message.contains(missing), "{message}");
+    }
     // The store's own spec runs from it, filling it the first time and reading it the
     // second, and gives what a run without it gives.
+    let store = Familiarised::for_spec(&one);
     let without = run_experiment(&one, 1, &|_, _| {}).unwrap();
     for _ in 0..2 {
-        let with = vguide_experiment::run_experiment_reusing(&one, 1, &|_, _| {}, reuse).unwrap();
-        assert_eq!(with.rows, without.rows);
+        assert_eq!(run_with_store(&one, &store).unwrap().rows, without.rows);
     }
 }
