@@ -1,6 +1,5 @@
 //! Parameter sweeps: an experiment run at every point of a grid over config keys.
 
-use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -8,7 +7,8 @@ use rayon::prelude::*;
 use crate::config::{ExperimentConfig, set_key};
 use crate::error::ExperimentError;
 use crate::report::{ConditionSummary, summarise};
-use crate::{ExperimentSpec, Familiarised, Reuse, run_experiment_reusing};
+use crate::reuse::Families;
+use crate::{ExperimentSpec, Reuse, run_experiment_reusing};
 
 /// One swept key and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +102,11 @@ pub fn run_sweep(
         .filter(|i| shard.is_none_or(|s| s.holds(*i)))
         .map(|index| Pending::new(&base_spec, base_table, axes, index))
         .collect::<Result<Vec<_>, _>>()?;
-    let families = Families::new(&base_spec, axes, &pending);
+    let families = Families::new(
+        &base_spec,
+        axes,
+        pending.iter().map(|p| p.values.as_slice()),
+    );
     let total = pending.len();
     let done = AtomicUsize::new(0);
     let point_done = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -152,54 +156,6 @@ fn with_guide(spec: &ExperimentSpec) -> Result<ExperimentSpec, ExperimentError> 
         )?);
     }
     Ok(spec)
-}
-
-/// The grid's familiarisation families: points whose axes differ only where no
-/// familiarisation reads (`k_sv` with neutral familiarisation) share one store of
-/// familiarised operators, so that each block familiarises once per family.
-struct Families {
-    /// Per axis: true when no familiarisation reads it.
-    ignored: Vec<bool>,
-    /// The stores, by the bits of the values of the axes that are read; empty when every
-    /// axis is read (each point its own family).
-    stores: HashMap<Vec<u64>, Familiarised>,
-}
-
-impl Families {
-    fn new(spec: &ExperimentSpec, axes: &[Axis], points: &[Pending]) -> Self {
-        let ignored: Vec<bool> = axes
-            .iter()
-            .map(|a| spec.familiarisation_ignores(&a.key))
-            .collect();
-        let mut families = Self {
-            ignored,
-            stores: HashMap::new(),
-        };
-        if families.ignored.contains(&true) {
-            for point in points {
-                let key = families.key(&point.values);
-                families
-                    .stores
-                    .entry(key)
-                    .or_insert_with(|| Familiarised::for_spec(spec));
-            }
-        }
-        families
-    }
-
-    fn key(&self, values: &[f64]) -> Vec<u64> {
-        values
-            .iter()
-            .zip(&self.ignored)
-            .filter(|(_, ignored)| !**ignored)
-            .map(|(v, _)| v.to_bits())
-            .collect()
-    }
-
-    /// The store of the family of the point at `values`.
-    fn of(&self, values: &[f64]) -> Option<&Familiarised> {
-        self.stores.get(&self.key(values))
-    }
 }
 
 /// A grid point not yet run: its axis values, and its spec or why its config is invalid.
@@ -446,4 +402,30 @@ pub fn ranking(axes: &[Axis], points: &[SweepPoint], focus: &str) -> Vec<String>
         points.len()
     ));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Running a grid point familiarises each of its blocks into its family's store,
+    /// which the other point of the family (`k_sv` alone differs) shares.
+    #[test]
+    fn a_point_fills_its_familys_store() {
+        let spec = crate::reuse::tests::circle_spec("vguide-test-family-fill");
+        let table = crate::config::load_with_overrides(None, &[]).unwrap();
+        let axes = [parse_axis("k_sv=5:30:2").unwrap()];
+        let pending = |index| Pending::new(&spec, &table, &axes, index).unwrap();
+        let families = Families::new(&spec, &axes, [[5.0].as_slice(), [30.0].as_slice()]);
+        let store = families.of(&[5.0]).unwrap();
+        assert_eq!(store.filled(), 0);
+        let (first, _) = pending(0).run(1, Reuse::default(), &families);
+        assert!(first.summary.is_ok(), "{:?}", first.summary);
+        // 2 subjects × 2 conditions.
+        assert_eq!(store.filled(), 4);
+        let (second, _) = pending(1).run(1, Reuse::default(), &families);
+        assert!(second.summary.is_ok(), "{:?}", second.summary);
+        assert_eq!(store.filled(), 4);
+        assert!(std::ptr::eq(store, families.of(&[30.0]).unwrap()));
+    }
 }
