@@ -118,7 +118,7 @@ pub fn run_sweep(
     let mut freehand: Option<Vec<crate::TrialRow>> = None;
     if axes.iter().all(|a| crate::config::freehand_ignores(&a.key)) {
         for point in pending.by_ref() {
-            let (point, rows) = point.run(threads, Reuse::default(), &families);
+            let (point, rows) = point.run(threads, None, &families);
             point_done();
             points.push(point);
             if rows.is_some() {
@@ -132,11 +132,7 @@ pub fn run_sweep(
     points.extend(pool.install(|| {
         rest.into_par_iter()
             .map(|point| {
-                let reuse = Reuse {
-                    freehand: freehand.as_deref(),
-                    familiarised: None,
-                };
-                let (point, _) = point.run(1, reuse, &families);
+                let (point, _) = point.run(1, freehand.as_deref(), &families);
                 point_done();
                 point
             })
@@ -206,17 +202,17 @@ impl Pending {
         })
     }
 
-    /// Runs the point on `threads`, reusing `reuse`'s freehand rows where given and its
+    /// Runs the point on `threads`, reusing `freehand`'s rows where given and its
     /// family's familiarised operators; also returns the point's own rows when it ran.
     fn run(
         self,
         threads: usize,
-        reuse: Reuse<'_>,
+        freehand: Option<&[crate::TrialRow]>,
         families: &Families,
     ) -> (SweepPoint, Option<Vec<crate::TrialRow>>) {
         let reuse = Reuse {
+            freehand,
             familiarised: families.of(&self.values),
-            ..reuse
         };
         let (summary, rows) = match &self.spec {
             Ok(spec) => match run_experiment_reusing(spec, threads, &|_, _| {}, reuse) {
@@ -419,11 +415,11 @@ mod tests {
         let families = Families::new(&spec, &axes, [[5.0].as_slice(), [30.0].as_slice()]);
         let store = families.of(&[5.0]).unwrap();
         assert_eq!(store.filled(), 0);
-        let (first, _) = pending(0).run(1, Reuse::default(), &families);
+        let (first, _) = pending(0).run(1, None, &families);
         assert!(first.summary.is_ok(), "{:?}", first.summary);
         // 2 subjects × 2 conditions.
         assert_eq!(store.filled(), 4);
-        let (second, _) = pending(1).run(1, Reuse::default(), &families);
+        let (second, _) = pending(1).run(1, None, &families);
         assert!(second.summary.is_ok(), "{:?}", second.summary);
         assert_eq!(store.filled(), 4);
         assert!(std::ptr::eq(store, families.of(&[30.0]).unwrap()));
