@@ -125,10 +125,13 @@ fn crtk_sim_and_run_close_the_loop_over_dds_like_the_built_in_device() {
 
     // The guided motion is the same motion, a little later. The added delay is the link's
     // round trip (about 1 ms: crtk-sim applies a command at its next 1 kHz tick) plus the
-    // sample hold (measured_cp comes at 500 Hz, so up to 2 ms old); a start skew comes on
-    // top (crtk-sim makes its device at `enable`, a few ticks before the servo loop's
+    // age of the sample the tick used (measured_cp comes at 500 Hz, so nominally up to
+    // 2 ms old, more when the VM holds a process back for a few ms); a start skew comes
+    // on top (crtk-sim makes its device at `enable`, a few ticks before the servo loop's
     // first). The best time shift between the runs takes out the skew; what is left must
-    // be within the distance the master covers at its top speed in the added delay.
+    // be within the distance the master covers at its top speed in the added delay, both
+    // parts as measured in this run (p99), not as nominal: a run whose samples were
+    // 3.7 ms old at p99 once failed a tolerance that assumed 2 ms.
     let (shift, rms) = (-30..=30)
         .map(|s| (s, rms_at_shift(&local, &over_dds, s)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -144,9 +147,9 @@ fn crtk_sim_and_run_close_the_loop_over_dds_like_the_built_in_device() {
         "the runs line up within 20 ms: shift {shift} ticks"
     );
     let top_speed = local.iter().map(TickRecord::speed).fold(0.0, f64::max);
-    let tolerance = top_speed * (p99 + 2000.0) * 1e-6;
+    let tolerance = top_speed * (p99 + age_p99) * 1e-6;
     println!(
-        "tolerance {:.3} mm = top speed {top_speed:.3} m/s x (p99 round trip + 2 ms)",
+        "tolerance {:.3} mm = top speed {top_speed:.3} m/s x (p99 round trip + p99 sample age)",
         tolerance * 1e3
     );
     assert!(
