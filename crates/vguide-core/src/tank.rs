@@ -164,6 +164,151 @@ mod tests {
         assert_eq!(tank.level_j(), 1.0, "never above full");
     }
 
+    /// The work of `w` at bias scale `beta`, written out here rather than by
+    /// [`StepWork::at`].
+    fn work(w: &StepWork, beta: f64) -> f64 {
+        let step = w.s0 + beta * w.s1;
+        w.k * step * step - w.j * step
+    }
+
+    /// A full tank of 1 J whose room, once the perpendicular work is taken, is `room` J.
+    fn with_room(room: f64) -> (EnergyTank, f64) {
+        (EnergyTank::new(1.0, 0.0).unwrap(), 1.0 - room)
+    }
+
+    #[test]
+    fn the_getters_say_what_was_built_and_the_trickle_adds_to_the_room() {
+        let mut tank = EnergyTank::new(2.0, 3.0).unwrap();
+        assert_eq!(
+            (tank.capacity_j(), tank.trickle_w(), tank.level_j()),
+            (2.0, 3.0, 2.0)
+        );
+        // 2 − 1.5 + 3 × 0.1 J; then the next tick's trickle on top, below the capacity.
+        tank.settle(1.5, 0.1);
+        assert!((tank.level_j() - 0.8).abs() < 1e-12, "{}", tank.level_j());
+        assert!((tank.available(0.1) - 1.1).abs() < 1e-12);
+        assert_eq!(tank.available(10.0), 2.0, "never more than the capacity");
+    }
+
+    #[test]
+    fn the_ramp_is_a_smoothstep_over_a_tenth_of_the_capacity() {
+        let mut tank = EnergyTank::new(2.0, 0.0).unwrap();
+        // x = E / 0.2 J; the ramp is x² (3 − 2x).
+        for (level, ramp) in [(0.05, 0.15625), (0.1, 0.5), (0.15, 0.84375), (0.5, 1.0)] {
+            tank.level_j = level;
+            assert!((tank.ramp(1e-3) - ramp).abs() < 1e-12, "at {level} J");
+        }
+    }
+
+    #[test]
+    fn the_perpendicular_work_takes_its_share_of_the_room() {
+        // W(β) = 2e-3 β² J; with 0.5e-3 J of room, β² = 1/4.
+        let w = StepWork {
+            s0: 0.0,
+            s1: 1e-3,
+            k: 2000.0,
+            j: 0.0,
+        };
+        let (tank, perpendicular_j) = with_room(0.5e-3);
+        let beta = tank.bias_scale(&w, perpendicular_j, 1e-3);
+        assert!((beta - 0.5).abs() < 1e-9, "{beta}");
+    }
+
+    #[test]
+    fn the_cut_scale_is_the_root_a_bisection_finds() {
+        for (w, room) in [
+            // W(0) = 4e-5 J and W(1) = 1.19e-3 J, rising between (b > 0).
+            (
+                StepWork {
+                    s0: 2e-4,
+                    s1: 5e-4,
+                    k: 3000.0,
+                    j: 0.4,
+                },
+                5e-4,
+            ),
+            // W(β) = 1e-3 (1 + β)² − 2.5e-3 (1 + β) J falls to β = 0.25, then rises
+            // through −1.2e-3 J at β ≈ 0.852 (b < 0).
+            (
+                StepWork {
+                    s0: 1e-3,
+                    s1: 1e-3,
+                    k: 1000.0,
+                    j: 2.5,
+                },
+                -1.2e-3,
+            ),
+        ] {
+            let (tank, perpendicular_j) = with_room(room);
+            let beta = tank.bias_scale(&w, perpendicular_j, 1e-3);
+            // The work fits below the root and not above it: bisect for it.
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if work(&w, mid) <= room {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            assert!((beta - lo).abs() < 1e-9, "{beta} against {lo}");
+            assert!(beta > 0.3 && beta < 0.9, "a cut inside the ramp: {beta}");
+        }
+    }
+
+    #[test]
+    fn a_cut_by_a_sliver_of_room_is_exact_to_rounding() {
+        // With b² far above |4ac|, the root's textbook form (−b + √(b² − 4ac)) / 2a would
+        // lose all but about 7 of its digits.
+        let w = StepWork {
+            s0: 1e-3,
+            s1: 1e-3,
+            k: 1000.0,
+            j: 0.0,
+        };
+        let mut tank = EnergyTank::new(5e-3, 0.0).unwrap();
+        tank.level_j = work(&w, 0.0) + 1e-12;
+        // Exact: the two are within a factor of 2 of each other.
+        let c = work(&w, 0.0) - tank.level_j;
+        let (a, b) = (w.k * w.s1 * w.s1, 2.0 * w.k * w.s0 * w.s1);
+        // The larger root of a β² + b β + c as a series in c, to (ac/b²)² ≈ 1e-19.
+        let expected = -c / b - a * c * c / b.powi(3);
+        let beta = tank.bias_scale(&w, 0.0, 1e-3);
+        assert!(
+            (beta / expected - 1.0).abs() < 1e-12,
+            "{beta} against {expected}"
+        );
+    }
+
+    #[test]
+    fn a_push_that_gives_energy_back_is_never_cut() {
+        // W(β) = 1e-3 (1 − β)² J: the step alone needs more than the 0.5e-3 J of room,
+        // the full push none.
+        let w = StepWork {
+            s0: 1e-3,
+            s1: -1e-3,
+            k: 1000.0,
+            j: 0.0,
+        };
+        let (tank, perpendicular_j) = with_room(0.5e-3);
+        assert_eq!(tank.bias_scale(&w, perpendicular_j, 1e-3), 1.0);
+    }
+
+    #[test]
+    fn a_step_that_no_scale_can_pay_for_gets_no_push() {
+        // W(β) = 1e-3 (1 + β)² − 3e-3 (1 + β) J is least, −2.25e-3 J, at β = 0.5: never
+        // within a room of −2.5e-3 J (the perpendicular step alone spent more than the
+        // tank holds).
+        let w = StepWork {
+            s0: 1e-3,
+            s1: 1e-3,
+            k: 1000.0,
+            j: 3.0,
+        };
+        let (tank, perpendicular_j) = with_room(-2.5e-3);
+        assert_eq!(tank.bias_scale(&w, perpendicular_j, 1e-3), 0.0);
+    }
+
     #[test]
     fn bad_limits_name_the_field() {
         let e = EnergyTank::new(0.0, 0.0).unwrap_err().to_string();
