@@ -265,3 +265,73 @@ impl Fixture {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::path::Point;
+    use nalgebra::Unit;
+
+    /// A field sample along `direction` with the given push factor (an open path's end
+    /// ramp below 1), desired speed 0.1 m/s.
+    fn sample(direction: Vector, push_factor: f64) -> FieldSample {
+        let direction = Unit::new_normalize(direction);
+        FieldSample {
+            s: 0.0,
+            nearest: Point::origin(),
+            tangent: direction,
+            correction: Vector::zeros(),
+            direction,
+            desired_speed: 0.1,
+            push_factor,
+        }
+    }
+
+    #[test]
+    fn a_law_moves_the_proxy_by_its_gains_along_and_across_the_direction() {
+        let law = ProxyLaw {
+            parallel_gain: 0.5,
+            perpendicular_gain: 0.25,
+            parallel_bias: 0.1,
+        };
+        // δ_d = (0.6, 0.8, 0): f∥ = 3.6 N and f⊥ = (−0.16, 0.12, −1) N, so
+        // ẋ_p = (0.5 × 3.6 + 0.1) δ_d + 0.25 f⊥ = (1.10, 1.55, −0.25) m/s.
+        let v = law.velocity(&Vector::new(2.0, 3.0, -1.0), &Vector::new(0.6, 0.8, 0.0));
+        assert!((v - Vector::new(1.10, 1.55, -0.25)).norm() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn the_push_without_speed_guidance_fades_with_the_end_ramp() {
+        let push = SpeedLoopParams {
+            speed_guidance: false,
+            k_pf: 0.0,
+            f_push: 2.0,
+        };
+        let law = Fixture::Active(push)
+            .proxy_law(
+                &Coupling::TABLE_I,
+                &sample(Vector::x(), 0.25),
+                &Vector::zeros(),
+                0.0,
+            )
+            .unwrap();
+        // k_s / (1 + k_s b) = 1 / 1.35 m/(N·s), times 2 N, times a quarter.
+        assert!((law.parallel_bias - 0.5 / 1.35).abs() < 1e-12, "{law:?}");
+    }
+
+    #[test]
+    fn equal_clamps_of_k_delta_are_valid_and_crossed_ones_are_not() {
+        let fixed = PassiveParams {
+            k_delta_min: 2.0,
+            k_delta_max: 2.0,
+            ..PassiveParams::TABLE_I
+        };
+        assert!(fixed.validate().is_ok());
+        let crossed = PassiveParams {
+            k_delta_max: 1.5,
+            ..fixed
+        };
+        let e = crossed.validate().unwrap_err().to_string();
+        assert!(e.contains("k_delta_max") && e.contains("1.5"), "{e}");
+    }
+}
