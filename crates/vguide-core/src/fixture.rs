@@ -317,6 +317,14 @@ mod tests {
             .unwrap();
         // k_s / (1 + k_s b) = 1 / 1.35 m/(N·s), times 2 N, times a quarter.
         assert!((law.parallel_bias - 0.5 / 1.35).abs() < 1e-12, "{law:?}");
+        // The impedance fixture's push is the force itself: 2 N times a quarter.
+        let force = Fixture::Impedance(push)
+            .direct_force(&sample(Vector::y(), 0.25), &Vector::zeros())
+            .unwrap();
+        assert!(
+            (force - Vector::new(0.0, 0.5, 0.0)).norm() < 1e-12,
+            "{force}"
+        );
     }
 
     #[test]
