@@ -206,3 +206,119 @@ impl GuidanceField {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::GuidanceField;
+    use crate::path::{Circle, Curve, LineSegment, Locator, Point, Vector};
+    use crate::speed::SpeedProfile;
+
+    /// A field along the unit line on x, with `k_c` and an end ramp.
+    fn line_field(k_c: f64, end_ramp_m: f64) -> GuidanceField {
+        let line = LineSegment::new(Point::origin(), Point::new(1.0, 0.0, 0.0)).unwrap();
+        let speed = SpeedProfile::constant(0.1).unwrap();
+        GuidanceField::new(line.into(), speed, k_c, end_ramp_m).unwrap()
+    }
+
+    /// The preferred direction at `x`, from the path's own nearest point.
+    fn direction_at(field: &GuidanceField, x: Point) -> Vector {
+        let projection = field.path().nearest(&x);
+        field.evaluate(&x, &projection).direction.into_inner()
+    }
+
+    fn close(a: Vector, b: Vector) -> bool {
+        (a - b).norm() < 1e-12
+    }
+
+    #[test]
+    fn the_end_factor_falls_over_the_ramp_and_is_zero_from_the_end_on() {
+        let ramped = line_field(10.0, 0.2);
+        assert_eq!(ramped.correction_gain(), 10.0);
+        assert_eq!(ramped.end_factor(0.5), 1.0);
+        // 0.1 m of a 0.2 m ramp left: half.
+        assert!((ramped.end_factor(0.9) - 0.5).abs() < 1e-12);
+        assert_eq!(ramped.end_factor(1.0), 0.0);
+        assert_eq!(ramped.end_factor(1.3), 0.0);
+        // Without a ramp the factor steps from 1 to 0 at the end itself, where the ramp's
+        // form would be 0 / 0.
+        let stepped = line_field(10.0, 0.0);
+        assert_eq!(stepped.end_factor(0.999), 1.0);
+        assert_eq!(stepped.end_factor(1.0), 0.0);
+        assert_eq!(stepped.end_factor(1.5), 0.0);
+        // A closed path has no end.
+        let circle = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
+        let speed = SpeedProfile::constant(0.1).unwrap();
+        let closed = GuidanceField::new(circle.into(), speed, 10.0, 0.2).unwrap();
+        assert_eq!(closed.end_factor(closed.path().length()), 1.0);
+    }
+
+    #[test]
+    fn before_the_start_only_the_correction_across_the_tangent_steers() {
+        // Nearest is the start, so δ_c = (0.1, −0.05, 0) has a part along δ_t = x̂: only
+        // its part across steers, δ_r = x̂ + 10 (0, −0.05, 0) = (1, −0.5, 0).
+        let field = line_field(10.0, 0.0);
+        let direction = direction_at(&field, Point::new(-0.1, 0.05, 0.0));
+        let expected = Vector::new(1.0, -0.5, 0.0) / 1.25f64.sqrt();
+        assert!(close(direction, expected), "{direction:?}");
+    }
+
+    #[test]
+    fn beside_the_end_the_direction_keeps_the_tangent_and_past_it_points_back() {
+        let field = line_field(10.0, 0.0);
+        // At s = L with δ_c across δ_t (their dot exactly 0) the point is not past the
+        // end: δ_r = x̂ + 10 (0, −0.1, 0).
+        let beside = direction_at(&field, Point::new(1.0, 0.1, 0.0));
+        let expected = Vector::new(1.0, -1.0, 0.0) / 2f64.sqrt();
+        assert!(close(beside, expected), "{beside:?}");
+        // Past the end the way to go is straight back to the end point.
+        let past = direction_at(&field, Point::new(1.1, 0.1, 0.0));
+        let back = Vector::new(-1.0, -1.0, 0.0) / 2f64.sqrt();
+        assert!(close(past, back), "{past:?}");
+    }
+
+    /// A sinusoid of one cycle round a 5 cm circle, 0.1 ± 0.05 m/s, phase 0.7.
+    fn circle_sinusoid_field() -> GuidanceField {
+        let circle = Circle::new(Point::origin(), 0.05, Vector::z()).unwrap();
+        let length = circle.length();
+        let speed = SpeedProfile::sinusoid(0.1, 0.05, 1.0, 0.7, length).unwrap();
+        GuidanceField::new(circle.into(), speed, 10.0, 0.0).unwrap()
+    }
+
+    #[test]
+    fn on_a_circle_a_sinusoid_of_one_cycle_is_read_off_the_projections_angle() {
+        let field = circle_sinusoid_field();
+        let mut off_the_general_lookup = 0;
+        for k in 0..16 {
+            let angle = 0.4 * f64::from(k);
+            let x = Point::new(0.051 * angle.cos(), 0.051 * angle.sin(), 0.0);
+            let p = field.path().nearest(&x);
+            let Locator::Angle { cos, sin, .. } = p.locator else {
+                panic!("a circle's projection carries its angle: {p:?}");
+            };
+            // v = mean + amplitude cos(θ + φ), with cos(θ + φ) from the angle's phasor.
+            let from_angle = 0.1 + 0.05 * (cos * 0.7f64.cos() - sin * 0.7f64.sin());
+            let speed = field.evaluate(&x, &p).desired_speed;
+            assert_eq!(speed, from_angle, "angle {angle}");
+            let general = field.speed_profile().at(p.s);
+            assert!((speed - general).abs() < 1e-15, "angle {angle}");
+            off_the_general_lookup += usize::from(speed != general);
+        }
+        // The two forms differ in the last bits somewhere, so the test tells them apart.
+        assert!(off_the_general_lookup > 0);
+    }
+
+    #[test]
+    fn a_projection_moved_off_its_angle_is_looked_up_at_its_arclength() {
+        let field = circle_sinusoid_field();
+        let x = Point::new(0.051, 0.0, 0.0);
+        let mut p = field.path().nearest(&x);
+        // The locator still holds angle 0; the speed must follow `s`, a quarter round.
+        p.s = field.path().length() / 4.0;
+        let speed = field.evaluate(&x, &p).desired_speed;
+        let expected = 0.1 + 0.05 * (std::f64::consts::FRAC_PI_2 + 0.7).cos();
+        assert!(
+            (speed - expected).abs() < 1e-12,
+            "{speed} against {expected}"
+        );
+    }
+}
