@@ -168,3 +168,179 @@ impl PauseClock {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Pause, PauseClock, PauseSchedule};
+    use crate::error::CoreError;
+
+    /// Quarter-second ticks, so that every time below is exact in binary.
+    const DT: f64 = 0.25;
+
+    /// Pauses on a path of `length_m`, with a reach of 1/8 m and a resume ramp of 1/2 s.
+    fn schedule_on(length_m: f64, pauses: &[(f64, f64)]) -> PauseSchedule {
+        let pauses = pauses
+            .iter()
+            .map(|&(s, dwell_s)| Pause { s, dwell_s })
+            .collect();
+        PauseSchedule::new(pauses, length_m, 0.125, 0.5).unwrap()
+    }
+
+    /// The same on a 1 m path.
+    fn schedule(pauses: &[(f64, f64)]) -> PauseSchedule {
+        schedule_on(1.0, pauses)
+    }
+
+    /// The factors and dwell flags of a fresh clock's updates at arclengths `s`, on an
+    /// open path of 1 m.
+    fn run(schedule: &PauseSchedule, s: &[f64]) -> Vec<(f64, bool)> {
+        let mut clock = PauseClock::default();
+        s.iter()
+            .map(|&s| {
+                let factor = clock.update(schedule, s, DT, 1.0, false);
+                (factor, clock.in_dwell())
+            })
+            .collect()
+    }
+
+    /// The factors of a fresh clock's updates at arclengths `s` on a closed path.
+    fn run_closed(schedule: &PauseSchedule, length_m: f64, s: &[f64]) -> Vec<f64> {
+        let mut clock = PauseClock::default();
+        s.iter()
+            .map(|&s| clock.update(schedule, s, DT, length_m, true))
+            .collect()
+    }
+
+    #[test]
+    fn pauses_are_sorted_and_scale_with_the_path() {
+        let schedule = schedule(&[(0.75, 1.0), (0.25, 2.0)]);
+        let s: Vec<f64> = schedule.pauses().iter().map(|p| p.s).collect();
+        assert_eq!(s, [0.25, 0.75]);
+        let doubled = schedule.scaled(2.0);
+        let s: Vec<f64> = doubled.pauses().iter().map(|p| p.s).collect();
+        assert_eq!(s, [0.5, 1.5]);
+        // Dwell times and the reach stay.
+        assert_eq!(doubled.pauses()[0].dwell_s, 2.0);
+        assert_eq!(doubled.reach_m, 0.125);
+    }
+
+    #[test]
+    fn bad_pauses_name_the_field() {
+        let bad = |pauses: Vec<Pause>, reach: f64| PauseSchedule::new(pauses, 1.0, reach, 0.2);
+        let name = |r: Result<PauseSchedule, CoreError>| match r {
+            Err(CoreError::OutOfRange { name, .. }) => name,
+            other => panic!("expected an out-of-range error, got {other:?}"),
+        };
+        let at = |s: f64, dwell_s: f64| vec![Pause { s, dwell_s }];
+        assert_eq!(name(bad(at(1.5, 1.0), 0.0)), "pause.s");
+        assert_eq!(name(bad(at(-0.1, 1.0), 0.0)), "pause.s");
+        assert_eq!(name(bad(at(0.5, -1.0), 0.0)), "pause.dwell_s");
+        assert_eq!(name(bad(Vec::new(), -1.0)), "reach_m");
+        // The ends themselves are valid places to pause.
+        let ends = vec![
+            Pause {
+                s: 0.0,
+                dwell_s: 0.0,
+            },
+            Pause {
+                s: 1.0,
+                dwell_s: 0.0,
+            },
+        ];
+        assert!(bad(ends, 0.0).is_ok());
+    }
+
+    #[test]
+    fn a_reached_pause_holds_zero_for_its_dwell_then_ramps_back() {
+        // A 1 s dwell at 0.5 m, reached from 0.375 m (exactly its reach before it): four
+        // ticks of zero, the reaching tick among them, then the 1/2 s ramp in two steps.
+        let schedule = schedule(&[(0.5, 1.0)]);
+        let s = [0.25, 0.375, 0.4, 0.4, 0.4, 0.4, 0.4, 0.4];
+        let expected = [
+            (1.0, false),
+            (0.0, true),
+            (0.0, true),
+            (0.0, true),
+            (0.0, false),
+            (0.5, false),
+            (1.0, false),
+            (1.0, false),
+        ];
+        assert_eq!(run(&schedule, &s), expected);
+    }
+
+    #[test]
+    fn a_pause_passed_by_more_than_the_reach_is_skipped_and_one_at_the_reach_is_not() {
+        let schedule = schedule(&[(0.5, 1.0)]);
+        // A jump from 0.25 to just past 0.5 + reach: no dwell.
+        let past = run(&schedule, &[0.25, 0.625 + 1e-9, 0.7]);
+        assert_eq!(past, [(1.0, false); 3]);
+        // A jump to exactly 0.5 + reach still counts as reaching it.
+        assert_eq!(run(&schedule, &[0.25, 0.625]), [(1.0, false), (0.0, true)]);
+    }
+
+    #[test]
+    fn the_first_update_finds_the_pauses_within_reach_either_side() {
+        let two = schedule(&[(0.25, 1.0), (0.75, 1.0)]);
+        // Starting past the first by more than the reach: the second is the one pending.
+        let started = run(&two, &[0.5, 0.625]);
+        assert_eq!(started, [(1.0, false), (0.0, true)]);
+        // Starting within reach before a pause, or exactly the reach past one: reached.
+        assert_eq!(run(&two, &[0.7]), [(0.0, true)]);
+        assert_eq!(run(&two, &[0.375]), [(0.0, true)]);
+    }
+
+    #[test]
+    fn a_pause_without_dwell_and_a_ramp_of_zero_leave_the_factor_at_one() {
+        let none = run(&schedule(&[(0.5, 0.0)]), &[0.25, 0.5, 0.75]);
+        assert_eq!(none, [(1.0, false); 3]);
+        let pauses = vec![Pause {
+            s: 0.5,
+            dwell_s: 0.25,
+        }];
+        let sudden = PauseSchedule::new(pauses, 1.0, 0.125, 0.0).unwrap();
+        // A quarter-second dwell: the one tick of zero ends it, then 1 at once.
+        let back = run(&sudden, &[0.5, 0.5, 0.5]);
+        assert_eq!(back, [(0.0, false), (1.0, false), (1.0, false)]);
+    }
+
+    #[test]
+    fn a_reset_restarts_the_rule() {
+        let schedule = schedule(&[(0.5, 1.0)]);
+        let mut clock = PauseClock::default();
+        for s in [0.25, 0.5, 0.5] {
+            clock.update(&schedule, s, DT, 1.0, false);
+        }
+        assert!(clock.in_dwell());
+        clock.reset();
+        assert!(!clock.in_dwell());
+        // The pause is pending again from where the rule restarts: a fresh 1 s dwell.
+        let again: Vec<bool> = (0..4)
+            .map(|_| {
+                assert_eq!(clock.update(&schedule, 0.5, DT, 1.0, false), 0.0);
+                clock.in_dwell()
+            })
+            .collect();
+        assert_eq!(again, [true, true, true, false]);
+    }
+
+    #[test]
+    fn a_closed_path_rearms_its_pauses_when_the_tracked_point_wraps() {
+        let schedule = schedule(&[(0.5, 1.0)]);
+        // Once passed, the pause fires again after the wrap (a step back of 0.85 m on a
+        // 1 m loop), and not while the point stays at it after its dwell.
+        let s = [0.25, 0.5, 0.5, 0.5, 0.5, 0.5, 0.9, 0.1, 0.5];
+        let factors = run_closed(&schedule, 1.0, &s);
+        assert_eq!(factors, [1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 0.0]);
+        // On an open path the same step back re-arms nothing.
+        let open: Vec<f64> = run(&schedule, &s).into_iter().map(|(f, _)| f).collect();
+        assert_eq!(open, [1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0]);
+        // A step back of exactly half the loop is not a wrap, nor is a smaller one on a
+        // longer loop (0.5 m of 2 m).
+        let half = run_closed(&schedule, 1.0, &[0.5, 0.5, 0.5, 0.5, 0.75, 0.25, 0.5]);
+        assert_eq!(half, [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0]);
+        let long = schedule_on(2.0, &[(0.5, 1.0)]);
+        let back = run_closed(&long, 2.0, &[0.5, 0.5, 0.5, 0.5, 1.0, 0.5]);
+        assert_eq!(back, [0.0, 0.0, 0.0, 0.0, 0.5, 1.0]);
+    }
+}
