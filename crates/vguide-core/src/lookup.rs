@@ -118,6 +118,32 @@ mod tests {
         }
     }
 
+    proptest! {
+        /// Ascending need not be strictly ascending: with repeated entries the answer is
+        /// past the last of a run equal to `x`, whichever end of the run the guess is at.
+        #[test]
+        fn galloping_over_repeated_entries_finds_the_partition_point(
+            steps in prop::collection::vec(prop_oneof![Just(0.0), Just(1.0)], 1..64),
+            guess in 0usize..128,
+        ) {
+            let table: Vec<f64> = steps.iter().scan(0.0, |acc, d| { *acc += d; Some(*acc) }).collect();
+            for x in table.iter().copied().chain([-0.5, 0.5, table[table.len() - 1] + 0.5]) {
+                prop_assert_eq!(partition_from(&table, guess, x), table.partition_point(|&c| c <= x));
+            }
+        }
+    }
+
+    #[test]
+    fn a_run_of_equal_entries_is_passed_whole_from_either_side() {
+        // partition_point(c <= 1) on [0, 1, 1, 2] is 3: past both 1s.
+        let table = [0.0, 1.0, 1.0, 2.0];
+        for guess in 0..table.len() {
+            assert_eq!(partition_from(&table, guess, 1.0), 3, "from guess {guess}");
+        }
+        // Upward from 0 the bracket must not stop at the first 1 (which is not > 1).
+        assert_eq!(bracket(&table, 0, 1.0).1, 4);
+    }
+
     #[test]
     fn nan_and_empty_tables_behave_as_partition_point() {
         let table = [0.0, 1.0, 2.0];
