@@ -38,7 +38,9 @@ fn partition_searched(table: &[f64], guess: usize, x: f64) -> usize {
 }
 
 /// Indices `lo..hi` such that every entry before `lo` is `<= x` and every entry from `hi`
-/// on is `> x`.
+/// on is `> x`, found by steps from `guess` that double, so a bracket `d` entries away
+/// takes about `log2(d)` of them. Entry `hi` itself is one found `> x` (or `hi` is the
+/// table's length), so the bracket holds no entry known to be past the answer.
 fn bracket(table: &[f64], guess: usize, x: f64) -> (usize, usize) {
     let n = table.len();
     let mut step = 1;
@@ -50,7 +52,7 @@ fn bracket(table: &[f64], guess: usize, x: f64) -> (usize, usize) {
                 return (lo, n);
             }
             if table[next] > x {
-                return (lo, next + 1);
+                return (lo, next);
             }
             lo = next;
             step *= 2;
@@ -59,11 +61,11 @@ fn bracket(table: &[f64], guess: usize, x: f64) -> (usize, usize) {
         let mut hi = guess;
         loop {
             if hi < step {
-                return (0, hi + 1);
+                return (0, hi);
             }
             let next = hi - step;
             if table[next] <= x {
-                return (next, hi + 1);
+                return (next, hi);
             }
             hi = next;
             step *= 2;
@@ -140,8 +142,53 @@ mod tests {
         for guess in 0..table.len() {
             assert_eq!(partition_from(&table, guess, 1.0), 3, "from guess {guess}");
         }
-        // Upward from 0 the bracket must not stop at the first 1 (which is not > 1).
-        assert_eq!(bracket(&table, 0, 1.0).1, 4);
+        // Upward from 0 the bracket must not stop at the first 1 (which is not > 1): its
+        // end is entry 3, the first > 1.
+        assert_eq!(bracket(&table, 0, 1.0), (1, 3));
+    }
+
+    /// The brackets worked by hand on the table `0, 1, …, 999` (entry `i` is `i`): the steps
+    /// double, 1, 2, 4, …, from the guess.
+    #[test]
+    fn the_bracket_gallops_out_by_doubling_steps() {
+        let table: Vec<f64> = (0..1000).map(f64::from).collect();
+        // Upward from 0: entries 1, 3, 7, …, 63 are <= 100.5, and 63 + 64 = 127 is not.
+        assert_eq!(bracket(&table, 0, 100.5), (63, 127));
+        // Upward to the end: 511 + 512 = 1023 is past the last entry.
+        assert_eq!(bracket(&table, 0, 999.5), (511, 1000));
+        // Downward from 999: 998, 996, 992, 984, 968, 936 are > 900.5, and 936 - 64 = 872
+        // is not.
+        assert_eq!(bracket(&table, 999, 900.5), (872, 936));
+        // Downward to the start: from 488 the next step, 512, would pass entry 0.
+        assert_eq!(bracket(&table, 999, 0.5), (0, 488));
+        // From 1 below the table: entry 0 is > x too, so nothing is left below 0.
+        assert_eq!(bracket(&[0.0, 1.0, 2.0, 3.0], 1, -1.0), (0, 0));
+    }
+
+    #[test]
+    fn the_guess_holds_only_inside_its_own_interval() {
+        let table = [0.0, 1.0, 2.0];
+        assert!(holds(&table, 1, 1.0) && holds(&table, 1, 1.5));
+        assert!(!holds(&table, 1, 2.0) && !holds(&table, 1, 0.5));
+        // The last entry's interval runs on past the end; no entry is past the last.
+        assert!(holds(&table, 2, 5.0) && !holds(&table, 3, 5.0));
+        assert_eq!(partition_from(&table, 1, 1.5), 2);
+    }
+
+    #[test]
+    fn the_even_guess_is_where_an_evenly_spaced_table_holds_x() {
+        // Entries 1, 3, 5, 7, 9: x sits (x - 1) / 2 entries in.
+        let table = [1.0, 3.0, 5.0, 7.0, 9.0];
+        for (x, entry) in [(1.0, 0), (2.9, 0), (3.0, 1), (7.0, 3), (8.9, 3), (9.0, 4)] {
+            assert_eq!(even_guess(&table, x), entry, "x = {x}");
+        }
+        // Below the table the cast saturates to 0; past it the guess is past the last
+        // entry, which the lookup clamps.
+        assert_eq!(even_guess(&table, -5.0), 0);
+        assert_eq!(even_guess(&table, 1e9), 499_999_999);
+        assert_eq!(even_guess(&table, f64::INFINITY), usize::MAX);
+        // A table of one value has no spacing: entry 0, not a division by zero.
+        assert_eq!(even_guess(&[2.0, 2.0], 3.0), 0);
     }
 
     #[test]
