@@ -191,24 +191,36 @@ mod tests {
         schedule_on(1.0, pauses)
     }
 
-    /// The factors and dwell flags of a fresh clock's updates at arclengths `s`, on an
-    /// open path of 1 m.
-    fn run(schedule: &PauseSchedule, s: &[f64]) -> Vec<(f64, bool)> {
+    /// The factors and dwell flags of a fresh clock's updates at arclengths `s` on a path
+    /// of `length_m`, closed or not.
+    fn run_on(
+        schedule: &PauseSchedule,
+        length_m: f64,
+        closed: bool,
+        s: &[f64],
+    ) -> Vec<(f64, bool)> {
         let mut clock = PauseClock::default();
         s.iter()
             .map(|&s| {
-                let factor = clock.update(schedule, s, DT, 1.0, false);
+                let factor = clock.update(schedule, s, DT, length_m, closed);
                 (factor, clock.in_dwell())
             })
             .collect()
     }
 
-    /// The factors of a fresh clock's updates at arclengths `s` on a closed path.
+    /// The same on an open path of 1 m.
+    fn run(schedule: &PauseSchedule, s: &[f64]) -> Vec<(f64, bool)> {
+        run_on(schedule, 1.0, false, s)
+    }
+
+    /// The factors alone on a closed path of `length_m`.
     fn run_closed(schedule: &PauseSchedule, length_m: f64, s: &[f64]) -> Vec<f64> {
-        let mut clock = PauseClock::default();
-        s.iter()
-            .map(|&s| clock.update(schedule, s, DT, length_m, true))
-            .collect()
+        factors_of(run_on(schedule, length_m, true, s))
+    }
+
+    /// The factors of a run's updates, without their dwell flags.
+    fn factors_of(run: Vec<(f64, bool)>) -> Vec<f64> {
+        run.into_iter().map(|(factor, _)| factor).collect()
     }
 
     #[test]
@@ -333,7 +345,7 @@ mod tests {
         let factors = run_closed(&schedule, 1.0, &s);
         assert_eq!(factors, [1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 0.0]);
         // On an open path the same step back re-arms nothing.
-        let open: Vec<f64> = run(&schedule, &s).into_iter().map(|(f, _)| f).collect();
+        let open = factors_of(run(&schedule, &s));
         assert_eq!(open, [1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0]);
         // A step back of exactly half the loop is not a wrap, nor is a smaller one on a
         // longer loop (0.5 m of 2 m).
