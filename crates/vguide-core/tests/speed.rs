@@ -16,6 +16,10 @@ fn speed_profiles_evaluate_and_reject_negative_speeds() {
     let t = SpeedProfile::table(vec![0.0, 1.0, 2.0], vec![0.0, 0.2, 0.1]).unwrap();
     assert!((t.at(0.5) - 0.1).abs() < 1e-12 && (t.at(1.5) - 0.15).abs() < 1e-12);
     assert_eq!((t.at(-1.0), t.at(5.0)), (0.0, 0.1));
+    // Entries 0.5 and 1.5 apart (a spacing of 1 hides a product for the quotient): a
+    // quarter of the way in, and half of the way.
+    let uneven = SpeedProfile::table(vec![0.0, 0.5, 2.0], vec![0.1, 0.2, 0.5]).unwrap();
+    assert!((uneven.at(0.125) - 0.125).abs() < 1e-15 && (uneven.at(1.25) - 0.35).abs() < 1e-15);
     assert!(SpeedProfile::table(vec![0.0, 0.0], vec![0.1, 0.1]).is_err());
     assert!(SpeedProfile::table(vec![0.0, 1.0], vec![0.1, -0.1]).is_err());
 }
