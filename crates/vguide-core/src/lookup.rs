@@ -161,7 +161,8 @@ mod tests {
         assert_eq!(bracket(&table, 999, 900.5), (872, 936));
         // Downward to the start: from 488 the next step, 512, would pass entry 0.
         assert_eq!(bracket(&table, 999, 0.5), (0, 488));
-        // From 1 below the table: entry 0 is > x too, so nothing is left below 0.
+        // From entry 1 for an x below the whole table: entry 0 is > x too, so the bracket
+        // is empty, (0, 0).
         assert_eq!(bracket(&[0.0, 1.0, 2.0, 3.0], 1, -1.0), (0, 0));
     }
 
