@@ -4,6 +4,11 @@ use nalgebra::Matrix3;
 use vguide_core::gravity::GravityModel;
 use vguide_core::path::{Point, Vector};
 
+/// The `(pose, holding force)` pairs a model gives at `poses`.
+fn held_at(model: &GravityModel, poses: &[Point]) -> Vec<(Point, Vector)> {
+    poses.iter().map(|p| (*p, model.force(p))).collect()
+}
+
 #[test]
 fn one_pose_gives_a_constant_model_and_bad_models_are_refused() {
     let m = GravityModel::fit(&[(Point::new(0.01, 0.0, 0.0), Vector::new(0.0, 0.0, 0.3))]).unwrap();
@@ -30,7 +35,7 @@ fn poses_spanning_space_recover_an_affine_model_exactly() {
         Point::new(0.0, 0.0, 0.03),
         Point::new(-0.02, 0.01, 0.02),
     ];
-    let samples: Vec<(Point, Vector)> = poses.iter().map(|p| (*p, truth.force(p))).collect();
+    let samples = held_at(&truth, &poses);
     let fit = GravityModel::fit(&samples).unwrap();
     assert!((fit.constant - c).norm() < 1e-12, "{:?}", fit.constant);
     assert!((fit.gradient - g).norm() < 1e-9, "{:?}", fit.gradient);
@@ -60,7 +65,7 @@ fn four_poses_not_in_a_plane_are_enough_for_the_affine_model() {
         Point::new(0.0, 0.02, 0.0),
         Point::new(0.0, 0.0, 0.02),
     ];
-    let samples: Vec<(Point, Vector)> = poses.iter().map(|p| (*p, truth.force(p))).collect();
+    let samples = held_at(&truth, &poses);
     let fit = GravityModel::fit(&samples).unwrap();
     assert!((fit.constant - c).norm() < 1e-12, "{:?}", fit.constant);
     assert!((fit.gradient - g).norm() < 1e-9, "{:?}", fit.gradient);
@@ -163,7 +168,7 @@ fn the_span_test_is_relative_so_poses_a_tenth_of_a_millimetre_apart_fit_too() {
         Point::new(0.0, 0.0, 1e-4),
         Point::new(1e-4, 1e-4, 1e-4),
     ];
-    let samples: Vec<(Point, Vector)> = poses.iter().map(|p| (*p, truth.force(p))).collect();
+    let samples = held_at(&truth, &poses);
     let fit = GravityModel::fit(&samples).unwrap();
     assert!((fit.gradient - g).norm() < 1e-8, "{:?}", fit.gradient);
     assert!((fit.constant - c).norm() < 1e-12, "{:?}", fit.constant);
